@@ -1,0 +1,596 @@
+"""Team play of CMUnited-98: shooting, passing and action selection.
+
+Pure numpy/math, no ROS. Implements section 4 of M. Bowling and M. Veloso,
+"Motion Control in Dynamic Multi-Robot Environments" (RoboCup-98):
+
+* 4.1 Individual behaviours. Shooting and passing both push the ball, so the
+  positional part of their target is the ball; this module computes the
+  directional part theta*:
+  - `shoot_direction`: the bisector of the largest unblocked angular section
+    of the opponent goal, as seen from the ball (Fig. 6);
+  - `pass_direction`: a direction a small amount in front of the receiver.
+* 4.2 Team behaviour, decision-theoretic action selection. With n attackers
+  there are n^2 choices (each shoots, or passes to one of the n-1 others who
+  then shoots), valued by
+
+      Value_pass  = Pr_pass * Pr_shoot / T_hat(f_pass)
+      Value_shoot = Pr_shoot / T_hat(f_shoot)
+
+  (`Candidate`, `action_values`, `select_action`, `enumerate_candidates`).
+  The paper says only that "a heuristic function" gives the probabilities;
+  `pr_shoot` and `pr_pass` are this package's own documented heuristics.
+* The paper re-decides every control cycle (about 30 Hz). `select_with_
+  hysteresis` / `HysteresisSelector` are an addition (not in the paper) that
+  keeps the quick re-decision but stops the choice flapping between two
+  nearly equal actions.
+
+Frame and units: the `field` frame of `cmsoccer_msgs_py.field` (metres,
+radians, angles in (-pi, pi]).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field as dc_field, fields
+from typing import Callable, Iterable, Mapping, Optional, Sequence
+
+import numpy as np
+
+from cmsoccer_msgs_py.field import BALL_RADIUS, ROBOT_RADIUS, Goal, wrap_angle
+
+__all__ = [
+    "ShotAim",
+    "shoot_direction",
+    "pass_direction",
+    "ProbabilityParams",
+    "pr_shoot",
+    "pr_pass",
+    "Candidate",
+    "action_values",
+    "select_action",
+    "enumerate_candidates",
+    "select_with_hysteresis",
+    "HysteresisSelector",
+]
+
+# Open sections narrower than this (rad) are treated as closed: they are
+# numerical slivers between two tangent discs, not a place to shoot at.
+_MIN_SECTION = 1e-9
+
+
+# ---------------------------------------------------------------------------
+# helpers
+# ---------------------------------------------------------------------------
+
+def _xy(p) -> tuple[float, float]:
+    """First two components of a point or pose as floats."""
+    return (float(p[0]), float(p[1]))
+
+
+def _opponent_array(opponents) -> np.ndarray:
+    """Opponent centres as an (N, 2) float array (N may be 0)."""
+    if opponents is None:
+        return np.zeros((0, 2))
+    arr = np.asarray(opponents, dtype=float)
+    if arr.size == 0:
+        return np.zeros((0, 2))
+    arr = arr.reshape(-1, arr.shape[-1]) if arr.ndim > 1 else arr.reshape(1, -1)
+    if arr.shape[1] < 2:
+        raise ValueError(f"opponents must be (N, 2) centres, got shape {arr.shape}")
+    return arr[:, :2]
+
+
+def _goal_outward_sign(goal: Goal) -> float:
+    """+1 if the goal is at +x (the field lies at x < goal.x), else -1."""
+    return 1.0 if goal.x >= 0.0 else -1.0
+
+
+def _subtract(intervals: list[tuple[float, float]], lo: float, hi: float) -> list[tuple[float, float]]:
+    """Remove the closed interval [lo, hi] from a list of disjoint intervals."""
+    out: list[tuple[float, float]] = []
+    for a, b in intervals:
+        if hi <= a or lo >= b:  # no overlap
+            out.append((a, b))
+            continue
+        if lo > a:
+            out.append((a, lo))
+        if hi < b:
+            out.append((hi, b))
+    return out
+
+
+# ---------------------------------------------------------------------------
+# 4.1 shooting
+# ---------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class ShotAim:
+    """Result of `shoot_direction` (section 4.1, Fig. 6).
+
+    theta_star: push direction for the shot, field frame (rad).
+    width: angular width (rad) of the open section theta_star bisects; 0 when
+        the goal is fully blocked.
+    blocked: True when no open section is left.
+    sections: every open section as (start, end) field-frame angles with
+        start counter-clockwise-before end (end may exceed pi by wrap; use
+        `wrap_angle` to display). For plotting Fig. 6; not needed otherwise.
+    """
+
+    theta_star: float
+    width: float
+    blocked: bool
+    sections: tuple[tuple[float, float], ...] = dc_field(default=())
+
+
+def shoot_direction(ball, goal: Goal, opponents, robot_radius: float = ROBOT_RADIUS) -> ShotAim:
+    """Shot direction: bisector of the largest unblocked goal section (paper 4.1, Fig. 6).
+
+    Seen from the ball, the goal mouth (posts at (goal.x, goal.y_low) and
+    (goal.x, goal.y_high)) spans an angular interval. Every opponent is a disc
+    of radius robot_radius + BALL_RADIUS (the ball's centre must clear the
+    robot by the ball's radius); a disc at distance d and bearing beta blocks
+    [beta - asin(r/d), beta + asin(r/d)]. All blocked intervals are
+    subtracted from the goal interval; theta* bisects the widest remaining
+    section.
+
+    All angles are computed relative to the direction from the ball to the
+    goal centre, so a goal at -x (angles around +-pi) needs no special case.
+
+    Decisions:
+    * Opponents considered: a disc that is not entirely behind the ball
+      (along the ball->goal-line x direction) and not entirely behind the goal
+      line. Discs behind the ball cannot overlap the goal interval anyway.
+      A disc straddling the goal line counts as a full blocker (conservative).
+    * Ball inside (or touching) a disc, d <= r: asin is clamped to pi/2, the
+      disc blocks the half-plane towards its centre; d == 0 blocks everything.
+    * Ties between equally wide sections: the one whose bisector is nearer the
+      goal centre direction, then the one at the lower (clockwise) angle.
+    * Fully blocked goal: blocked=True, width=0, theta* = direction from the
+      ball to the goal centre (push at the goal anyway; the value of the shot
+      is zero through `pr_shoot`).
+    * Ball not strictly in front of the goal line (on it or behind it): there
+      is no mouth to aim through; blocked=True, width=0, theta* = the goal's
+      outward direction (0 for the goal at +x, pi for the goal at -x).
+    """
+    bx, by = _xy(ball)
+    s = _goal_outward_sign(goal)
+    if s * (bx - goal.x) >= 0.0:
+        return ShotAim(theta_star=wrap_angle(0.0 if s > 0 else math.pi), width=0.0, blocked=True)
+
+    cx, cy = goal.centre
+    ref = math.atan2(cy - by, cx - bx)  # direction to the goal centre
+    a1 = wrap_angle(math.atan2(goal.y_low - by, goal.x - bx) - ref)
+    a2 = wrap_angle(math.atan2(goal.y_high - by, goal.x - bx) - ref)
+    lo, hi = min(a1, a2), max(a1, a2)
+    open_: list[tuple[float, float]] = [(lo, hi)] if hi > lo else []
+
+    r = float(robot_radius) + BALL_RADIUS
+    for ox, oy in _opponent_array(opponents):
+        if s * (ox - bx) <= -r:       # entirely behind the ball
+            continue
+        if s * (ox - goal.x) >= r:    # entirely behind the goal line
+            continue
+        dx, dy = ox - bx, oy - by
+        d = math.hypot(dx, dy)
+        if d == 0.0:
+            beta, half = 0.0, math.pi
+        else:
+            beta = wrap_angle(math.atan2(dy, dx) - ref)
+            half = math.asin(min(1.0, r / d))
+        # The goal interval lies inside (-pi/2, pi/2); subtract the wrapped
+        # copies as well so that a blocked interval crossing +-pi is exact.
+        for k in (-2.0 * math.pi, 0.0, 2.0 * math.pi):
+            open_ = _subtract(open_, beta - half + k, beta + half + k)
+
+    open_ = [(a, b) for a, b in open_ if b - a > _MIN_SECTION]
+    sections = tuple((ref + a, ref + b) for a, b in open_)
+    if not open_:
+        return ShotAim(theta_star=wrap_angle(ref), width=0.0, blocked=True, sections=sections)
+    a, b = min(open_, key=lambda ab: (-(ab[1] - ab[0]), abs(0.5 * (ab[0] + ab[1])), ab[0]))
+    return ShotAim(theta_star=wrap_angle(ref + 0.5 * (a + b)), width=b - a, blocked=False,
+                   sections=sections)
+
+
+# ---------------------------------------------------------------------------
+# 4.1 passing
+# ---------------------------------------------------------------------------
+
+def _lead_point(receiver_xy, lead: float, receiver_heading: Optional[float],
+                goal: Optional[Goal]) -> tuple[float, float]:
+    """The point `lead` m in front of the receiver (see `pass_direction`)."""
+    rx, ry = receiver_xy
+    ux = uy = 0.0
+    if goal is not None:
+        gx, gy = goal.centre
+        n = math.hypot(gx - rx, gy - ry)
+        if n > 0.0:
+            ux, uy = (gx - rx) / n, (gy - ry) / n
+    elif receiver_heading is not None:
+        ux, uy = math.cos(receiver_heading), math.sin(receiver_heading)
+    return (rx + float(lead) * ux, ry + float(lead) * uy)
+
+
+def pass_direction(ball, receiver, lead: float = 0.05, receiver_heading: Optional[float] = None,
+                   goal: Optional[Goal] = None) -> float:
+    """Pass direction: towards a point `lead` metres in front of the receiver (paper 4.1).
+
+    "In front of" the receiver is, in order of preference:
+    * towards the centre of `goal` (the goal the passing team attacks) if
+      `goal` is given: the receiver then meets the ball on its way to shoot;
+    * along `receiver_heading` (rad, field frame) if given;
+    * nowhere: no lead, theta* points at the receiver itself.
+    `receiver` may be (x, y) or a pose (x, y, phi); phi is NOT used implicitly,
+    pass it as receiver_heading if that is the intended "front".
+
+    Degenerate cases: a receiver at the goal centre gets no lead; if the ball
+    is exactly on the lead point, the direction to the receiver is used; if
+    the ball is also on the receiver, 0.0 is returned.
+    """
+    bx, by = _xy(ball)
+    rx, ry = _xy(receiver)
+    px, py = _lead_point((rx, ry), lead, receiver_heading, goal)
+    if px == bx and py == by:
+        px, py = rx, ry
+    if px == bx and py == by:
+        return 0.0
+    return math.atan2(py - by, px - bx)
+
+
+# ---------------------------------------------------------------------------
+# 4.2 success probabilities (the paper's "heuristic function")
+# ---------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class ProbabilityParams:
+    """Parameters of the success-probability heuristics `pr_shoot` / `pr_pass`.
+
+    The paper (4.2) only says CMUnited-98 "uses a heuristic function"; these
+    are this package's own choices, set by judgement, not taken from the paper.
+
+    Shooting (see `pr_shoot`):
+      shoot_max = 0.95         best possible Pr_shoot (never certain)
+      shoot_width_ref = 0.15   rad; open width at which the angle factor is 1-1/e
+      shoot_dist_free = 0.5    m; no distance penalty closer than this to the goal
+      shoot_dist_scale = 1.5   m; e-folding length of the distance penalty
+    Passing (see `pr_pass`):
+      pass_max = 0.95          best possible Pr_pass
+      pass_block = 0.95        probability an opponent right on the pass line
+                               stops the ball
+      pass_lane_width = 0.15   m; Gaussian width of the lane around the line
+      pass_dist_free = 0.5     m; no length penalty for passes shorter than this
+      pass_dist_scale = 2.0    m; e-folding length of the length penalty
+      pass_time_scale = 3.0    s; e-folding time of the receiver-time penalty
+    Both:
+      opponent_radius = ROBOT_RADIUS  m; opponent disc radius (the ball's
+                               radius is added where the ball must pass by)
+    """
+
+    shoot_max: float = 0.95
+    shoot_width_ref: float = 0.15
+    shoot_dist_free: float = 0.5
+    shoot_dist_scale: float = 1.5
+    pass_max: float = 0.95
+    pass_block: float = 0.95
+    pass_lane_width: float = 0.15
+    pass_dist_free: float = 0.5
+    pass_dist_scale: float = 2.0
+    pass_time_scale: float = 3.0
+    opponent_radius: float = ROBOT_RADIUS
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            v = getattr(self, f.name)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+                raise ValueError(f"ProbabilityParams.{f.name} must be a finite number, got {v!r}")
+        for name in ("shoot_max", "pass_max", "pass_block"):
+            if not 0.0 <= getattr(self, name) <= 1.0:
+                raise ValueError(f"ProbabilityParams.{name} must be in [0, 1], got {getattr(self, name)!r}")
+        for name in ("shoot_width_ref", "shoot_dist_scale", "pass_lane_width",
+                     "pass_dist_scale", "pass_time_scale"):
+            if getattr(self, name) <= 0.0:
+                raise ValueError(f"ProbabilityParams.{name} must be > 0, got {getattr(self, name)!r}")
+        for name in ("shoot_dist_free", "pass_dist_free", "opponent_radius"):
+            if getattr(self, name) < 0.0:
+                raise ValueError(f"ProbabilityParams.{name} must be >= 0, got {getattr(self, name)!r}")
+
+    @classmethod
+    def from_dict(cls, d: Optional[Mapping[str, object]]) -> "ProbabilityParams":
+        """Build from a config mapping (e.g. YAML); missing keys keep their defaults.
+
+        Unknown keys raise ValueError naming them (a typo in the config must
+        not silently fall back to a default). Values are converted with float().
+        """
+        d = dict(d or {})
+        known = {f.name for f in fields(cls)}
+        unknown = sorted(set(d) - known)
+        if unknown:
+            raise ValueError(f"unknown ProbabilityParams keys: {', '.join(map(str, unknown))} "
+                             f"(known: {', '.join(sorted(known))})")
+        kwargs = {}
+        for k, v in d.items():
+            if isinstance(v, bool):
+                raise ValueError(f"ProbabilityParams.{k} must be a number, got {v!r}")
+            try:
+                kwargs[k] = float(v)
+            except (TypeError, ValueError):
+                raise ValueError(f"ProbabilityParams.{k} must be a number, got {v!r}") from None
+        return cls(**kwargs)
+
+
+def _pr_shoot_from_aim(aim: ShotAim, ball, goal: Goal, params: ProbabilityParams) -> float:
+    if aim.blocked or not aim.width > 0.0:
+        return 0.0
+    bx, by = _xy(ball)
+    cx, cy = goal.centre
+    dist = math.hypot(cx - bx, cy - by)
+    p_angle = 1.0 - math.exp(-aim.width / params.shoot_width_ref)
+    p_dist = math.exp(-max(0.0, dist - params.shoot_dist_free) / params.shoot_dist_scale)
+    return min(1.0, max(0.0, params.shoot_max * p_angle * p_dist))
+
+
+def pr_shoot(ball, goal: Goal, opponents, params: ProbabilityParams = ProbabilityParams()) -> float:
+    """Heuristic probability that a shot from `ball` scores (paper 4.2, "heuristic function").
+
+        w = shoot_direction(ball, goal, opponents, params.opponent_radius).width
+        D = |goal centre - ball|
+        Pr_shoot = shoot_max * (1 - exp(-w / shoot_width_ref))
+                             * exp(-max(0, D - shoot_dist_free) / shoot_dist_scale)
+
+    In [0, shoot_max]; strictly increasing in the open width w; 0 for a fully
+    blocked goal or a ball not in front of the goal line; non-increasing in D.
+    """
+    aim = shoot_direction(ball, goal, opponents, robot_radius=params.opponent_radius)
+    return _pr_shoot_from_aim(aim, ball, goal, params)
+
+
+def pr_pass(ball, receiver, opponents, receiver_time: float,
+            params: ProbabilityParams = ProbabilityParams()) -> float:
+    """Heuristic probability that a pass from `ball` to `receiver` arrives (paper 4.2).
+
+    For every opponent whose centre projects strictly between the ball and
+    the receiver on the segment ball->receiver (others are ignored), with
+    e_i its perpendicular distance to the segment and
+    gap_i = max(0, e_i - (opponent_radius + BALL_RADIUS)):
+
+        p_clear = prod_i (1 - pass_block * exp(-(gap_i / pass_lane_width)^2))
+        p_len   = exp(-max(0, L - pass_dist_free) / pass_dist_scale),  L = |receiver - ball|
+        p_recv  = exp(-max(0, receiver_time) / pass_time_scale)
+        Pr_pass = pass_max * p_clear * p_len * p_recv
+
+    `receiver_time` is the receiver's estimated time (s) to get to the ball's
+    arrival point; a NaN or infinite time gives 0 (the receiver cannot get
+    there). In [0, pass_max]; lower with an opponent nearer the line, a longer
+    pass or a slower receiver.
+    """
+    t = float(receiver_time)
+    if not math.isfinite(t):
+        return 0.0
+    bx, by = _xy(ball)
+    rx, ry = _xy(receiver)
+    vx, vy = rx - bx, ry - by
+    length = math.hypot(vx, vy)
+    r = params.opponent_radius + BALL_RADIUS
+    p_clear = 1.0
+    if length > 0.0:
+        ux, uy = vx / length, vy / length
+        for ox, oy in _opponent_array(opponents):
+            along = (ox - bx) * ux + (oy - by) * uy
+            if not 0.0 < along < length:
+                continue
+            e = abs((ox - bx) * uy - (oy - by) * ux)
+            gap = max(0.0, e - r)
+            p_clear *= 1.0 - params.pass_block * math.exp(-(gap / params.pass_lane_width) ** 2)
+    p_len = math.exp(-max(0.0, length - params.pass_dist_free) / params.pass_dist_scale)
+    p_recv = math.exp(-max(0.0, t) / params.pass_time_scale)
+    return min(1.0, max(0.0, params.pass_max * p_clear * p_len * p_recv))
+
+
+# ---------------------------------------------------------------------------
+# 4.2 action values and selection
+# ---------------------------------------------------------------------------
+
+ActionKey = tuple  # (attacker, action, receiver)
+
+
+@dataclass(frozen=True)
+class Candidate:
+    """One of the n^2 action choices of paper 4.2 (a row of Table 1).
+
+    attacker: id of the robot that goes to the ball.
+    action: 'shoot' or 'pass'.
+    receiver: id of the pass receiver (None for 'shoot').
+    pr_pass: Pr_pass (None for 'shoot').
+    pr_shoot: Pr_shoot of the shot that ends the action (the receiver's shot
+        for a pass).
+    t_hat: T_hat(f_shoot) or T_hat(f_pass), seconds: the attacker's time to
+        reach the ball with the push direction of its behaviour.
+    theta_star: that push direction (rad, field frame); nan if unknown.
+    """
+
+    attacker: int
+    action: str
+    receiver: Optional[int]
+    pr_pass: Optional[float]
+    pr_shoot: float
+    t_hat: float
+    theta_star: float = math.nan
+
+    def __post_init__(self) -> None:
+        if self.action == "shoot":
+            if self.receiver is not None or self.pr_pass is not None:
+                raise ValueError("a 'shoot' candidate has no receiver and no pr_pass")
+        elif self.action == "pass":
+            if self.receiver is None or self.pr_pass is None:
+                raise ValueError("a 'pass' candidate needs a receiver and a pr_pass")
+            if self.receiver == self.attacker:
+                raise ValueError("an attacker cannot pass to itself")
+        else:
+            raise ValueError(f"action must be 'shoot' or 'pass', got {self.action!r}")
+
+    @property
+    def key(self) -> ActionKey:
+        """(attacker, action, receiver): identifies the choice across frames."""
+        return (self.attacker, self.action, self.receiver)
+
+
+def _value(c: Candidate) -> float:
+    t = float(c.t_hat)
+    if not math.isfinite(t) or t <= 0.0:
+        return 0.0
+    p = float(c.pr_shoot) if c.action == "shoot" else float(c.pr_pass) * float(c.pr_shoot)
+    if not math.isfinite(p):
+        return 0.0
+    return p / t
+
+
+def action_values(candidates: Iterable[Candidate]) -> list[float]:
+    """Values of paper 4.2: Value_pass = Pr_pass*Pr_shoot/T_hat(f_pass), Value_shoot = Pr_shoot/T_hat(f_shoot).
+
+    A T_hat that is <= 0 or not finite (NaN, inf: the robot cannot do it) or
+    a non-finite probability gives value 0: such a choice is never preferred
+    to a valid one. Callers should therefore keep T_hat > 0 for a robot that
+    is already in place (`enumerate_candidates` floors it at `min_time`).
+    Probabilities are used as given (Table 1 values are not clamped).
+    """
+    return [_value(c) for c in candidates]
+
+
+def select_action(candidates: Sequence[Candidate]) -> tuple[Optional[int], float]:
+    """The largest-valued choice (paper 4.2): returns (index, value).
+
+    Ties go to the lowest index; an empty list gives (None, 0.0). If every
+    value is 0, index 0 is returned with value 0.0.
+    """
+    values = action_values(candidates)
+    if not values:
+        return None, 0.0
+    best = 0
+    for i, v in enumerate(values):
+        if v > values[best]:
+            best = i
+    return best, values[best]
+
+
+TimeFn = Callable[[int, tuple, float], float]
+
+
+def enumerate_candidates(attackers: Mapping[int, Sequence[float]], ball, goal: Goal, opponents,
+                         t_hat_fn: TimeFn, params: ProbabilityParams = ProbabilityParams(), *,
+                         lead: float = 0.05, min_time: float = 1.0 / 30.0) -> list[Candidate]:
+    """All n^2 choices of paper 4.2 for n attackers, with their estimates.
+
+    Order: attackers by ascending id; for each, its shot then its passes to
+    the other attackers by ascending id (the order of Table 1).
+
+    * shoot by a: theta* = shoot_direction(ball, ...).theta_star,
+      Pr_shoot = pr_shoot(ball, ...), t_hat = t_hat_fn(a, ball, theta*)
+      = T_hat(f_shoot).
+    * pass a -> b: theta* = pass_direction(ball, b, lead, goal=goal) (a point
+      `lead` m in front of b towards the attacked goal), t_hat =
+      t_hat_fn(a, ball, theta*) = T_hat(f_pass); Pr_shoot = pr_shoot of a shot
+      from b's position (x, y); Pr_pass = pr_pass(ball, b, ...,
+      receiver_time) with receiver_time = t_hat_fn(b, q, theta_b), where q is
+      the lead point in front of b (where the pass is aimed) and theta_b the
+      shot direction from b's position: the time b needs to be at the
+      arrival point ready to shoot.
+
+    `attackers` maps id -> pose (x, y, phi) (only x, y are read here; the
+    caller's `t_hat_fn(attacker_id, point, theta_star) -> seconds` knows the
+    poses). Finite times are floored at `min_time` (default one vision frame)
+    so a robot already in place keeps a finite, positive T_hat; non-finite
+    times are kept and give value 0. Team-mates are not treated as blockers.
+    """
+    ball_xy = _xy(ball)
+    opp = _opponent_array(opponents)
+    r_opp = params.opponent_radius
+
+    def timed(aid: int, point, theta: float) -> float:
+        t = float(t_hat_fn(aid, point, theta))
+        return max(t, float(min_time)) if math.isfinite(t) else t
+
+    ids = sorted(attackers)
+    pos = {a: _xy(attackers[a]) for a in ids}
+    shot_from_ball = shoot_direction(ball_xy, goal, opp, robot_radius=r_opp)
+    pr_ball = _pr_shoot_from_aim(shot_from_ball, ball_xy, goal, params)
+    shot_from = {a: shoot_direction(pos[a], goal, opp, robot_radius=r_opp) for a in ids}
+    pr_from = {a: _pr_shoot_from_aim(shot_from[a], pos[a], goal, params) for a in ids}
+
+    out: list[Candidate] = []
+    for a in ids:
+        th = shot_from_ball.theta_star
+        out.append(Candidate(attacker=a, action="shoot", receiver=None, pr_pass=None,
+                             pr_shoot=pr_ball, t_hat=timed(a, ball_xy, th), theta_star=th))
+        for b in ids:
+            if b == a:
+                continue
+            th = pass_direction(ball_xy, pos[b], lead=lead, goal=goal)
+            q = _lead_point(pos[b], lead, None, goal)  # where the pass is aimed
+            t_recv = timed(b, q, shot_from[b].theta_star)
+            out.append(Candidate(attacker=a, action="pass", receiver=b,
+                                 pr_pass=pr_pass(ball_xy, pos[b], opp, t_recv, params),
+                                 pr_shoot=pr_from[b], t_hat=timed(a, ball_xy, th), theta_star=th))
+    return out
+
+
+# ---------------------------------------------------------------------------
+# hysteresis (addition, not in the paper)
+# ---------------------------------------------------------------------------
+
+def select_with_hysteresis(candidates: Sequence[Candidate], previous_key: Optional[ActionKey],
+                           margin: float = 0.10) -> tuple[Optional[int], Optional[ActionKey], bool]:
+    """Select as in paper 4.2, but keep the previous choice unless clearly beaten.
+
+    Not in the paper (which re-decides every frame): the previous choice
+    (key = (attacker, action, receiver)) is kept while it is still among the
+    candidates and the best value does not exceed its value by the relative
+    `margin`, i.e. it is replaced only if best > (1 + margin) * current.
+    A choice no longer among the candidates is replaced by the best one.
+    Returns (index, key, switched); switched is True only when a previous key
+    existed and the returned key differs (the first choice is not a switch).
+    An empty list gives (None, None, False): nothing to select, the previous
+    choice is dropped and that is not counted as a switch.
+    """
+    margin = float(margin)
+    if not math.isfinite(margin) or margin < 0.0:
+        raise ValueError(f"margin must be finite and >= 0, got {margin!r}")
+    best, best_value = select_action(candidates)
+    if best is None:
+        return None, None, False
+    best_key = candidates[best].key
+    if previous_key is None:
+        return best, best_key, False
+    previous_key = tuple(previous_key)
+    current = next((i for i, c in enumerate(candidates) if c.key == previous_key), None)
+    if current is None:
+        return best, best_key, True
+    current_value = _value(candidates[current])
+    if best_value > (1.0 + margin) * current_value:
+        return best, best_key, best_key != previous_key
+    return current, previous_key, False
+
+
+class HysteresisSelector:
+    """Stateful wrapper of `select_with_hysteresis` that also counts switches.
+
+    selector = HysteresisSelector(margin=0.1)
+    index = selector.select(candidates)   # each control cycle
+    selector.key, selector.switches
+    """
+
+    def __init__(self, margin: float = 0.10) -> None:
+        self.margin = float(margin)
+        if not math.isfinite(self.margin) or self.margin < 0.0:
+            raise ValueError(f"margin must be finite and >= 0, got {margin!r}")
+        self.key: Optional[ActionKey] = None
+        self.switches = 0
+
+    def select(self, candidates: Sequence[Candidate]) -> Optional[int]:
+        """Choose for this cycle; returns the index into `candidates` (or None)."""
+        index, self.key, switched = select_with_hysteresis(candidates, self.key, self.margin)
+        if switched:
+            self.switches += 1
+        return index
+
+    def reset(self) -> None:
+        """Forget the current choice and the switch count."""
+        self.key = None
+        self.switches = 0
