@@ -1,0 +1,139 @@
+"""Conversions between ROS messages and the plain types of the pure code.
+
+Every function that reads a message validates it and raises ValueError with a
+one-line reason, so that a node can log that line and skip the message.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from builtin_interfaces.msg import Time
+from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
+from geometry_msgs.msg import Point, Pose, PoseArray, Quaternion
+from nav_msgs.msg import Odometry
+from sensor_msgs.msg import CameraInfo, Image
+from std_msgs.msg import Header
+
+from cmsoccer_msgs_py.field import FRAME_ID
+from cmsoccer_msgs_py.types import BallState, CameraModel, Pose2D
+
+NS = 1_000_000_000
+
+
+def stamp_from_ns(ns: int) -> Time:
+    return Time(sec=int(ns // NS), nanosec=int(ns % NS))
+
+
+def ns_from_stamp(stamp: Time) -> int:
+    return int(stamp.sec) * NS + int(stamp.nanosec)
+
+
+def header(ns: int, frame_id: str = FRAME_ID) -> Header:
+    return Header(stamp=stamp_from_ns(ns), frame_id=frame_id)
+
+
+def quaternion_from_yaw(phi: float) -> Quaternion:
+    return Quaternion(x=0.0, y=0.0, z=math.sin(phi / 2.0), w=math.cos(phi / 2.0))
+
+
+def yaw_from_quaternion(q: Quaternion) -> float:
+    return math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
+
+
+def pose_msg(p: Pose2D) -> Pose:
+    if not p.valid:  # an unseen robot: NaN position and orientation, by the contract
+        nan = float("nan")
+        return Pose(position=Point(x=nan, y=nan, z=nan), orientation=Quaternion(x=nan, y=nan, z=nan, w=nan))
+    return Pose(position=Point(x=float(p.x), y=float(p.y), z=0.0), orientation=quaternion_from_yaw(p.phi))
+
+
+def pose2d(msg: Pose) -> Pose2D:
+    q = msg.orientation
+    if not all(math.isfinite(v) for v in (msg.position.x, msg.position.y, q.x, q.y, q.z, q.w)):
+        return Pose2D(float("nan"), float("nan"), float("nan"))
+    return Pose2D(msg.position.x, msg.position.y, yaw_from_quaternion(q))
+
+
+def pose_array(ns: int, poses) -> PoseArray:
+    return PoseArray(header=header(ns), poses=[pose_msg(p) for p in poses])
+
+
+def poses_from_array(msg: PoseArray) -> list[Pose2D]:
+    return [pose2d(p) for p in msg.poses]
+
+
+def odometry_from_ball(ns: int, b: BallState, child_frame_id: str = "ball") -> Odometry:
+    m = Odometry(header=header(ns), child_frame_id=child_frame_id)
+    m.pose.pose.position = Point(x=float(b.x), y=float(b.y), z=0.0)
+    m.pose.pose.orientation.w = 1.0
+    m.twist.twist.linear.x = float(b.vx)
+    m.twist.twist.linear.y = float(b.vy)
+    return m
+
+
+def ball_from_odometry(m: Odometry) -> BallState:
+    p, v = m.pose.pose.position, m.twist.twist.linear
+    vals = (p.x, p.y, v.x, v.y)
+    if not all(math.isfinite(x) for x in vals):
+        raise ValueError("ball odometry has a non-finite position or velocity")
+    return BallState(*vals)
+
+
+def image_from_rgb(ns: int, rgb: np.ndarray, frame_id: str = FRAME_ID) -> Image:
+    h, w, c = rgb.shape
+    if c != 3 or rgb.dtype != np.uint8:
+        raise ValueError(f"expected (h, w, 3) uint8, got {rgb.shape} {rgb.dtype}")
+    # bytes, never a numpy array: rclpy's array path is far slower for large images.
+    return Image(header=header(ns, frame_id), height=h, width=w, encoding="rgb8",
+                 is_bigendian=0, step=w * 3, data=rgb.tobytes())
+
+
+def rgb_from_image(msg: Image) -> np.ndarray:
+    """An (h, w, 3) uint8 view of an rgb8 image. ValueError for anything else."""
+    if msg.encoding != "rgb8":
+        raise ValueError(f"image encoding {msg.encoding!r}, expected 'rgb8'")
+    h, w, step = int(msg.height), int(msg.width), int(msg.step)
+    if h <= 0 or w <= 0:
+        raise ValueError(f"empty image ({w}x{h})")
+    if step < 3 * w:
+        raise ValueError(f"step {step} < 3 * width {w}")
+    data = msg.data
+    if len(data) != step * h:
+        raise ValueError(f"image data has {len(data)} bytes, expected step * height = {step * h}")
+    buf = np.frombuffer(bytes(data) if not isinstance(data, (bytes, bytearray, memoryview)) else data,
+                        dtype=np.uint8)
+    return buf.reshape(h, step)[:, : 3 * w].reshape(h, w, 3)
+
+
+def camera_info_from_model(ns: int, cam: CameraModel) -> CameraInfo:
+    """CameraInfo whose P = K [R|t] projects field-frame points to pixels (frame_id 'field').
+
+    K holds the intrinsics; R is the identity (no rectification); there is no
+    distortion. The camera is fixed above the field, so its pose lives in P.
+    """
+    m = CameraInfo(header=header(ns), height=cam.height, width=cam.width, distortion_model="plumb_bob")
+    m.d = [0.0] * 5
+    m.k = [float(v) for v in cam.K.reshape(-1)]
+    m.r = [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0]
+    m.p = [float(v) for v in cam.P.reshape(-1)]
+    return m
+
+
+def model_from_camera_info(m: CameraInfo) -> CameraModel:
+    P = np.asarray(m.p, dtype=float)
+    if P.shape != (12,) or not np.all(np.isfinite(P)) or m.width <= 0 or m.height <= 0:
+        raise ValueError("camera_info has no valid projection matrix P or size")
+    if abs(np.linalg.det(P.reshape(3, 4)[:, :3])) < 1e-12:
+        raise ValueError("camera_info P is singular")
+    return CameraModel.from_P(int(m.width), int(m.height), P)
+
+
+def diagnostic_status(name: str, message: str, values: dict, level=DiagnosticStatus.OK,
+                      hardware_id: str = "") -> DiagnosticStatus:
+    return DiagnosticStatus(level=level, name=name, message=message, hardware_id=hardware_id,
+                            values=[KeyValue(key=str(k), value=str(v)) for k, v in values.items()])
+
+
+def diagnostic_values(msg: DiagnosticStatus) -> dict:
+    return {kv.key: kv.value for kv in msg.values}

@@ -1,0 +1,57 @@
+"""Declaring node parameters with descriptors (description, range, read-only).
+
+Each node lists its parameters as `Param`s; `declare_all` declares them with
+ParameterDescriptors and returns their values as a plain namespace. Defaults
+in code equal those in config/<node>.yaml (a test checks this), so a node
+started with or without `--params-file` behaves the same.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from types import SimpleNamespace
+from typing import Any
+
+from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
+                                ParameterType)
+
+
+@dataclass(frozen=True)
+class Param:
+    name: str
+    default: Any
+    description: str
+    min: float | None = None
+    max: float | None = None
+    choices: tuple[str, ...] | None = None
+    read_only: bool = True
+
+
+_TYPES = {bool: ParameterType.PARAMETER_BOOL, int: ParameterType.PARAMETER_INTEGER,
+          float: ParameterType.PARAMETER_DOUBLE, str: ParameterType.PARAMETER_STRING}
+
+
+def descriptor(p: Param) -> ParameterDescriptor:
+    d = ParameterDescriptor(name=p.name, type=_TYPES[type(p.default)], read_only=p.read_only)
+    d.description = p.description
+    if p.choices:
+        d.additional_constraints = "one of: " + ", ".join(p.choices)
+    if p.min is not None and isinstance(p.default, float):
+        d.floating_point_range = [FloatingPointRange(from_value=float(p.min), to_value=float(p.max), step=0.0)]
+    elif p.min is not None and isinstance(p.default, int) and not isinstance(p.default, bool):
+        d.integer_range = [IntegerRange(from_value=int(p.min), to_value=int(p.max), step=1)]
+    return d
+
+
+def declare_all(node, params: list[Param]) -> SimpleNamespace:
+    """Declare every parameter; raise ValueError naming a bad choice or range."""
+    out = {}
+    for p in params:
+        value = node.declare_parameter(p.name, p.default, descriptor(p)).value
+        if p.choices and value not in p.choices:
+            raise ValueError(f"parameter {p.name}={value!r}: must be one of {p.choices}")
+        out[p.name] = value
+    return SimpleNamespace(**out)
+
+
+def defaults(params: list[Param]) -> dict:
+    return {p.name: p.default for p in params}

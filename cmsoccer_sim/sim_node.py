@@ -1,0 +1,281 @@
+"""The simulator node: pybullet field, overhead camera, radio receiver, referee, scripted opponents.
+
+Clocks:
+- realtime: sim time follows the wall clock (times real_time_factor);
+- lockstep: after camera frame k the sim advances only when the radio packet
+  answering frame k (its stamp) has arrived, or after lockstep_timeout of wall
+  time, which is counted and reported in /game/state.
+"""
+from __future__ import annotations
+
+import collections
+import math
+import time
+
+import numpy as np
+from rclpy.clock import Clock, ClockType
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.task import Future
+from rosgraph_msgs.msg import Clock as ClockMsg
+from std_msgs.msg import UInt8MultiArray
+
+from cmsoccer_msgs_py import convert, radio, topics
+from cmsoccer_msgs_py.field import ROBOTS_PER_TEAM, TEAMS, other_team
+from cmsoccer_msgs_py.params import Param, declare_all
+from cmsoccer_msgs_py.runner import run
+from cmsoccer_msgs_py.types import BallState, Pose2D
+from cmsoccer_sim import opponents, referee
+from cmsoccer_sim.world import World, WorldParams
+
+NS = convert.NS
+
+PARAMS = [
+    Param("seed", 0, "random seed (radio drops; same seed and inputs give the same lockstep run)", 0, 2**31 - 1),
+    Param("clock", "realtime", "realtime: sim time follows the wall clock; lockstep: wait for the radio",
+          choices=("realtime", "lockstep")),
+    Param("real_time_factor", 1.0, "sim seconds per wall second in realtime mode", 0.1, 10.0),
+    Param("lockstep_timeout", 0.5, "wall seconds lockstep waits for the packet answering a frame", 0.01, 10.0),
+    Param("duration", 0.0, "sim seconds to run, then exit (0 = until stopped)", 0.0, 1e6),
+    Param("frame_rate", 30.0, "camera frames per sim second", 1.0, 120.0),
+    Param("camera_width", 480, "image width in pixels (480x270 rgb8 = 389 KB fits Fast DDS)", 32, 1920),
+    Param("camera_height", 270, "image height in pixels", 18, 1080),
+    Param("camera_fov_y_deg", 26.0, "vertical field of view, degrees", 5.0, 120.0),
+    Param("camera_z", 4.0, "camera height above the floor, m", 1.0, 20.0),
+    Param("team", "yellow", "our team: its robots carry id/heading markers, /radio/tx drives it",
+          choices=TEAMS),
+    Param("opponent", "mix", "scripted opponent policy, or radio (/radio/opponent/tx drives them)",
+          choices=opponents.POLICIES),
+    Param("opponent_speed", 0.6, "top wheel speed of scripted opponents, m/s", 0.0, 2.0),
+    Param("radio_latency", 0.015, "s from packet arrival to wheels", 0.0, 0.5),
+    Param("radio_drop", 0.0, "fraction of radio packets lost", 0.0, 1.0),
+    Param("wheel_base", 0.10, "distance between the wheels, m", 0.02, 0.3),
+    Param("max_wheel_speed", 1.0, "wheel speed limit, m/s; faster commands are rejected", 0.1, 5.0),
+    Param("max_wheel_accel", 3.0, "wheel acceleration limit, m/s^2", 0.1, 50.0),
+    Param("motor_tau", 0.03, "motor lag time constant, s", 0.001, 1.0),
+    Param("traction_mu", 0.8, "wheel friction; traction force limit mu m g", 0.05, 2.0),
+    Param("ball_rolling_decel", 0.4, "ball rolling deceleration, m/s^2", 0.0, 5.0),
+    Param("goal_pause", 1.0, "s between a goal and the kickoff", 0.0, 10.0),
+    Param("stuck_time", 10.0, "s a still ball waits before it is moved to a free point", 0.5, 600.0),
+    Param("publish_truth", True, "publish /sim/truth/* (evaluation only)"),
+]
+
+DESCRIPTION = "pybullet field, 10 differential-drive robots, ball, 30 Hz overhead camera, radio receiver, referee"
+
+
+class SimNode(Node):
+    def __init__(self, **kwargs):
+        # The sim is the clock: it never runs on sim time itself.
+        overrides = list(kwargs.pop("parameter_overrides", [])) + [Parameter("use_sim_time", value=False)]
+        super().__init__("sim", parameter_overrides=overrides, **kwargs)
+        self.p = declare_all(self, PARAMS)
+        p = self.p
+        self.rng = np.random.default_rng(p.seed)
+        self.team, self.opp = p.team, other_team(p.team)
+        patterned = (p.team,) if p.opponent != "radio" else TEAMS
+        self.world = World(WorldParams(
+            camera_width=p.camera_width, camera_height=p.camera_height, camera_fov_y_deg=p.camera_fov_y_deg,
+            camera_z=p.camera_z, wheel_base=p.wheel_base, max_wheel_speed=p.max_wheel_speed,
+            max_wheel_accel=p.max_wheel_accel, motor_tau=p.motor_tau, traction_mu=p.traction_mu,
+            ball_rolling_decel=p.ball_rolling_decel, patterned_teams=patterned))
+        self.steps_per_frame = max(1, round(1.0 / (p.frame_rate * self.world.params.physics_dt)))
+        self.physics_hz = round(1.0 / self.world.params.physics_dt)
+        self.frame_dt_ns = self.steps_per_frame * NS // self.physics_hz
+        self.ref = referee.Referee(referee.RefereeParams(goal_pause=p.goal_pause, stuck_time=p.stuck_time))
+        self.frame = 0
+        self.sim_ns = 0
+        self.pending = collections.deque()  # (apply_ns, team, commands)
+        self.stats = collections.Counter()
+        self.awaiting: dict[str, int] = {}  # team -> stamp_ns of the frame waiting for an answer
+        self.done = Future()
+        self._kickoff()
+
+        self.pub_clock = self._pub(topics.CLOCK)
+        self.pub_image = self._pub(topics.CAMERA_IMAGE)
+        self.pub_info = self._pub(topics.CAMERA_INFO)
+        self.pub_game = self._pub(topics.GAME_STATE)
+        self.pub_truth = {t: self._pub(topics.truth_team(t)) for t in TEAMS}
+        self.pub_ball = self._pub(topics.TRUTH_BALL)
+        self.create_subscription(UInt8MultiArray, topics.RADIO_TX.name,
+                                 lambda m: self._on_radio(m, self.team), topics.RADIO_TX.qos)
+        self.radio_teams = [self.team]
+        if p.opponent == "radio":
+            self.create_subscription(UInt8MultiArray, topics.RADIO_TX_OPPONENT.name,
+                                     lambda m: self._on_radio(m, self.opp), topics.RADIO_TX_OPPONENT.qos)
+            self.radio_teams.append(self.opp)
+
+        self.wall = Clock(clock_type=ClockType.STEADY_TIME)
+        if p.clock == "lockstep":
+            self._timeout_timer = self.create_timer(p.lockstep_timeout, self._on_lockstep_timeout, clock=self.wall)
+            self._timeout_timer.cancel()
+            self._start_timer = self.create_timer(0.2, self._lockstep_start, clock=self.wall)
+        else:
+            self._wall_start = time.monotonic()
+            self.create_timer(1.0 / (4.0 * p.frame_rate), self._on_realtime_tick, clock=self.wall)
+        self.get_logger().info(
+            f"{p.clock} clock, {p.camera_width}x{p.camera_height} camera at {p.frame_rate:g} Hz, "
+            f"our team {self.team}, opponent '{p.opponent}', seed {p.seed}")
+
+    def _pub(self, topic):
+        return self.create_publisher(topic.type, topic.name, topic.qos)
+
+    # --- the game -------------------------------------------------------------------------------
+    def _kickoff(self) -> None:
+        for team in TEAMS:
+            for i in range(ROBOTS_PER_TEAM):
+                if team == self.opp and self.p.opponent == "none":
+                    self.world.place_robot(team, i, (2.5 + 0.2 * i) * (1 if team == "blue" else -1), 1.5, 0.0)
+                else:
+                    self.world.place_robot(team, i, *referee.kickoff_pose(team, i))
+        self.world.place_ball(0.0, 0.0)
+
+    def _referee(self, t: float) -> None:
+        bx, by, vx, vy = self.world.ball_state()
+        for action in self.ref.update(t, bx, by, math.hypot(vx, vy)):
+            if action == "goal":
+                self.get_logger().info(f"GOAL for {self.ref.last_scorer} at t={t:.1f} s: "
+                                       f"yellow {self.ref.score['yellow']} - blue {self.ref.score['blue']}")
+            elif action == "kickoff":
+                self._kickoff()
+            elif action == "unstick":
+                robots = [self.world.robot_pose(*k)[:2] for k in self.world.robots]
+                fx, fy = referee.free_point((bx, by), robots)
+                self.world.place_ball(fx, fy)
+                self.stats["unsticks"] += 1
+                self.get_logger().info(f"ball still for {self.p.stuck_time:g} s: moved to ({fx:.2f}, {fy:.2f})")
+
+    def _opponent_commands(self) -> None:
+        if self.p.opponent in ("none", "radio"):
+            return
+        frozen = self.ref.phase != referee.RUNNING
+        poses = {i: self.world.robot_pose(self.opp, i) for i in range(ROBOTS_PER_TEAM)}
+        bx, by, _, _ = self.world.ball_state()
+        home = {i: referee.kickoff_pose(self.opp, i) for i in range(ROBOTS_PER_TEAM)}
+        cmds = opponents.policy_commands(self.p.opponent, self.opp, poses, (bx, by), self.p.opponent_speed,
+                                         self.p.wheel_base, home)
+        for i, (vl, vr) in cmds.items():
+            self.world.set_wheels(self.opp, i, 0.0 if frozen else vl, 0.0 if frozen else vr)
+
+    # --- radio ----------------------------------------------------------------------------------
+    def _on_radio(self, msg: UInt8MultiArray, team: str) -> None:
+        pkt, why = radio.decode(bytes(msg.data))
+        if pkt is None or pkt.team != team:
+            why = why or f"packet for team {pkt.team} on {team}'s radio"
+            self.stats["radio_rejected"] += 1
+            self.get_logger().error(f"radio packet rejected: {why}", throttle_duration_sec=2.0)
+            return
+        if pkt.ack_only:
+            self.stats["radio_acks"] += 1
+        elif self.rng.random() < self.p.radio_drop:
+            self.stats["radio_dropped"] += 1
+        else:
+            self.stats["radio_packets"] += 1
+            self.pending.append((self.sim_ns + round(self.p.radio_latency * NS), team, pkt.commands))
+        if self.awaiting.get(team) == pkt.stamp_ns:
+            del self.awaiting[team]
+            if not self.awaiting and self.p.clock == "lockstep":
+                self._timeout_timer.cancel()
+                self._advance_frame()
+
+    def _apply_due(self) -> None:
+        while self.pending and self.pending[0][0] <= self.sim_ns:
+            _, team, commands = self.pending.popleft()
+            for c in commands:
+                if not 0 <= c.robot_id < ROBOTS_PER_TEAM:
+                    self.stats["radio_bad_fields"] += 1
+                    self.get_logger().error(f"radio: unknown robot id {c.robot_id} ignored",
+                                            throttle_duration_sec=2.0)
+                elif max(abs(c.v_left), abs(c.v_right)) > self.p.max_wheel_speed + 1e-9:
+                    self.stats["radio_bad_fields"] += 1
+                    self.get_logger().error(
+                        f"radio: robot {c.robot_id} wheel speeds ({c.v_left:.3f}, {c.v_right:.3f}) beyond "
+                        f"+-{self.p.max_wheel_speed} m/s ignored", throttle_duration_sec=2.0)
+                elif self.ref.phase == referee.RUNNING:
+                    self.world.set_wheels(team, c.robot_id, c.v_left, c.v_right)
+
+    # --- stepping -------------------------------------------------------------------------------
+    def _advance_frame(self) -> None:
+        """Physics for one camera period, then the frame and everything stamped with it."""
+        if self.done.done():
+            return
+        self._opponent_commands()
+        if self.ref.phase != referee.RUNNING:
+            for team, i in self.world.robots:
+                self.world.set_wheels(team, i, 0.0, 0.0)
+        for _ in range(self.steps_per_frame):
+            self._apply_due()
+            self.world.step()
+            self.sim_ns += NS // self.physics_hz
+        self.sim_ns = (self.frame + 1) * self.steps_per_frame * NS // self.physics_hz  # exact, no drift
+        self.frame += 1
+        self._referee(self.sim_ns / NS)
+        self._publish_frame()
+        if self.p.duration > 0 and self.sim_ns >= self.p.duration * NS:
+            self.get_logger().info(
+                f"duration {self.p.duration:g} s reached: final score yellow {self.ref.score['yellow']} - "
+                f"blue {self.ref.score['blue']}; lockstep timeouts {self.stats['lockstep_timeouts']}")
+            self.done.set_result(True)
+            return
+        if self.p.clock == "lockstep":
+            self.awaiting = {t: self.sim_ns for t in self.radio_teams}
+            self._timeout_timer.reset()
+
+    def _publish_frame(self) -> None:
+        ns = self.sim_ns
+        self.pub_clock.publish(ClockMsg(clock=convert.stamp_from_ns(ns)))
+        if self.p.publish_truth:
+            for team in TEAMS:
+                poses = [Pose2D(*self.world.robot_pose(team, i)) for i in range(ROBOTS_PER_TEAM)]
+                self.pub_truth[team].publish(convert.pose_array(ns, poses))
+            self.pub_ball.publish(convert.odometry_from_ball(ns, BallState(*self.world.ball_state())))
+        self.pub_game.publish(self.game_state())
+        self.pub_info.publish(convert.camera_info_from_model(ns, self.world.camera))
+        self.pub_image.publish(convert.image_from_rgb(ns, self.world.render()))
+
+    def game_state(self):
+        values = {"phase": self.ref.phase, "score_yellow": self.ref.score["yellow"],
+                  "score_blue": self.ref.score["blue"], "sim_time": f"{self.sim_ns / NS:.4f}",
+                  "frame": self.frame, "clock": self.p.clock,
+                  "lockstep_timeouts": self.stats["lockstep_timeouts"]}
+        for k in ("radio_packets", "radio_acks", "radio_dropped", "radio_rejected", "radio_bad_fields",
+                  "unsticks"):
+            values[k] = self.stats[k]
+        return convert.diagnostic_status("cmsoccer/game", self.ref.phase, values, hardware_id="sim")
+
+    def _lockstep_start(self) -> None:
+        self._start_timer.cancel()
+        self._publish_frame()  # frame 0 at t = 0
+        self.awaiting = {t: 0 for t in self.radio_teams}
+        self._timeout_timer.reset()
+
+    def _on_lockstep_timeout(self) -> None:
+        self._timeout_timer.cancel()
+        if self.awaiting:
+            self.stats["lockstep_timeouts"] += 1
+            self.get_logger().warning(
+                f"lockstep: no radio answer for frame {self.frame} from {sorted(self.awaiting)} within "
+                f"{self.p.lockstep_timeout:g} s (timeouts so far {self.stats['lockstep_timeouts']})",
+                throttle_duration_sec=5.0)
+            self.awaiting = {}
+        self._advance_frame()
+
+    def _on_realtime_tick(self) -> None:
+        target_ns = (time.monotonic() - self._wall_start) * self.p.real_time_factor * NS
+        behind = 0
+        while self.sim_ns + self.frame_dt_ns <= target_ns and not self.done.done():
+            self._advance_frame()
+            behind += 1
+        if behind > 1:
+            self.stats["realtime_overruns"] += behind - 1
+
+    def destroy_node(self):
+        self.world.close()
+        return super().destroy_node()
+
+
+def main(args=None):
+    return run(SimNode, "sim", DESCRIPTION, PARAMS, args)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,261 @@
+"""The physical field in pybullet: walls, goals, ten differential-drive robots,
+the ball, and the overhead camera. No ROS here; the sim node drives it.
+
+Robots are rigid cylinders. Each has two wheels (left, right) whose speeds
+follow the commanded speeds through a first-order motor lag and an
+acceleration limit; the wheels push the body with a traction force limited by
+friction (mu m g), so robots accelerate realistically, collide and push each
+other and the ball. There is no local feedback on the robot: a command holds
+until the next one.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import pybullet as p
+from pybullet_utils import bullet_client
+
+from cmsoccer_msgs_py.field import (BALL_MASS, BALL_RADIUS, GOAL_DEPTH, GOAL_WIDTH,
+                                    HALF_LENGTH, HALF_WIDTH, ROBOT_HEIGHT, ROBOT_RADIUS,
+                                    ROBOTS_PER_TEAM, TEAMS, WALL_HEIGHT, WALL_THICKNESS)
+from cmsoccer_msgs_py.types import CameraModel, overhead_camera
+from cmsoccer_sim import markers
+
+GRAVITY = 9.81
+
+
+@dataclass(frozen=True)
+class WorldParams:
+    physics_dt: float = 1.0 / 240.0
+    robot_mass: float = 1.5           # kg
+    wheel_base: float = 0.10          # m, distance between the wheels
+    max_wheel_speed: float = 1.0      # m/s
+    max_wheel_accel: float = 3.0      # m/s^2, motor acceleration limit
+    motor_tau: float = 0.03           # s, first-order motor lag
+    traction_mu: float = 0.8          # wheel-floor friction: force limit mu m g
+    ball_rolling_decel: float = 0.4   # m/s^2, carpet rolling resistance
+    ball_restitution: float = 0.6
+    robot_restitution: float = 0.3
+    camera_width: int = 480
+    camera_height: int = 270
+    camera_fov_y_deg: float = 26.0
+    camera_z: float = 4.0             # m above the floor
+    patterned_teams: tuple[str, ...] = ("yellow",)
+
+
+def yaw_of(quat) -> float:
+    x, y, z, w = quat
+    return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+
+
+@dataclass
+class Robot:
+    body: int
+    team: str
+    robot_id: int
+    cmd: np.ndarray = field(default_factory=lambda: np.zeros(2))     # commanded (v_l, v_r)
+    wheels: np.ndarray = field(default_factory=lambda: np.zeros(2))  # actual (v_l, v_r)
+
+
+def _rgba(rgb, a=1.0):
+    return [c / 255.0 for c in rgb] + [a]
+
+
+class World:
+    """One pybullet world in DIRECT mode (several may live in one process)."""
+
+    def __init__(self, params: WorldParams = WorldParams()):
+        self.params = params
+        self.pb = bullet_client.BulletClient(connection_mode=p.DIRECT)
+        self.pb.setGravity(0, 0, -GRAVITY)
+        self.pb.setTimeStep(params.physics_dt)
+        self.pb.setPhysicsEngineParameter(deterministicOverlappingPairs=1)
+        self.time = 0.0
+        self._build_field()
+        self.robots: dict[tuple[str, int], Robot] = {}
+        for team in TEAMS:
+            for i in range(ROBOTS_PER_TEAM):
+                self.robots[(team, i)] = self._make_robot(team, i)
+        self.ball = self._make_ball()
+        self.camera: CameraModel = overhead_camera(params.camera_width, params.camera_height,
+                                                   params.camera_fov_y_deg, params.camera_z)
+        self._view = self.pb.computeViewMatrix([0, 0, params.camera_z], [0, 0, 0], [0, 1, 0])
+        self._proj = self.pb.computeProjectionMatrixFOV(
+            params.camera_fov_y_deg, params.camera_width / params.camera_height, 0.5, params.camera_z + 1)
+
+    # --- construction -------------------------------------------------------------------------
+    def _box(self, half, pos, rgb, mass=0.0, restitution=0.6):
+        pb = self.pb
+        col = pb.createCollisionShape(p.GEOM_BOX, halfExtents=half)
+        vis = pb.createVisualShape(p.GEOM_BOX, halfExtents=half, rgbaColor=_rgba(rgb))
+        body = pb.createMultiBody(mass, col, vis, pos)
+        pb.changeDynamics(body, -1, restitution=restitution, lateralFriction=0.3)
+        return body
+
+    def _build_field(self):
+        pb, t, h = self.pb, WALL_THICKNESS, WALL_HEIGHT
+        # The floor has no visual shape: TinyRenderer's clear colour (white) is the
+        # carpet. Drawing a floor quad under the whole image cost 8 of 10.4 ms
+        # per frame at 320x180 (measured); without it the camera is 4x faster.
+        # (A body without a visual shape is drawn from its collision shape, so the
+        # plane gets a 1 mm visual box far below the camera's near plane instead.)
+        hidden = pb.createVisualShape(p.GEOM_BOX, halfExtents=[0.001] * 3, visualFramePosition=[0, 0, -50])
+        self.floor = pb.createMultiBody(0, pb.createCollisionShape(p.GEOM_PLANE), hidden, [0, 0, 0])
+        pb.changeDynamics(self.floor, -1, lateralFriction=0.5, restitution=0.0)
+        # Side walls along x.
+        for s in (-1, 1):
+            self._box([HALF_LENGTH + t, t / 2, h / 2], [0, s * (HALF_WIDTH + t / 2), h / 2],
+                      markers.WALL_RGB, restitution=self.params.ball_restitution)
+        # End walls beside the goal mouths, goal back and side walls.
+        seg = (HALF_WIDTH - GOAL_WIDTH / 2) / 2
+        for sx in (-1, 1):
+            for sy in (-1, 1):
+                self._box([t / 2, seg, h / 2], [sx * (HALF_LENGTH + t / 2), sy * (GOAL_WIDTH / 2 + seg), h / 2],
+                          markers.WALL_RGB, restitution=self.params.ball_restitution)
+                self._box([GOAL_DEPTH / 2, t / 2, h / 2],
+                          [sx * (HALF_LENGTH + GOAL_DEPTH / 2), sy * (GOAL_WIDTH / 2 + t / 2), h / 2],
+                          markers.GOAL_RGB, restitution=self.params.ball_restitution)
+            self._box([t / 2, GOAL_WIDTH / 2 + t, h / 2], [sx * (HALF_LENGTH + GOAL_DEPTH + t / 2), 0, h / 2],
+                      markers.GOAL_RGB, restitution=self.params.ball_restitution)
+
+    def _make_robot(self, team: str, robot_id: int) -> Robot:
+        pb, prm = self.pb, self.params
+        body_h = ROBOT_HEIGHT - markers.MARKER_THICKNESS
+        col = pb.createCollisionShape(p.GEOM_CYLINDER, radius=ROBOT_RADIUS, height=body_h)
+        vis = pb.createVisualShape(p.GEOM_CYLINDER, radius=ROBOT_RADIUS, length=body_h,
+                                   rgbaColor=_rgba(markers.TOP_RGB))
+        top_z = body_h / 2 + markers.MARKER_THICKNESS / 2  # marker centre, relative to the body centre
+        link_vis = [pb.createVisualShape(p.GEOM_CYLINDER, radius=markers.TEAM_DOT_RADIUS,
+                                         length=markers.MARKER_THICKNESS,
+                                         rgbaColor=_rgba(markers.TEAM_RGB[team]))]
+        link_pos = [[0, 0, top_z]]
+        if team in prm.patterned_teams:
+            link_vis.append(pb.createVisualShape(
+                p.GEOM_BOX, halfExtents=[markers.BAR_WIDTH / 2, markers.BAR_LENGTH / 2,
+                                         markers.MARKER_THICKNESS / 2],
+                rgbaColor=_rgba(markers.ID_RGB[robot_id])))
+            link_pos.append([markers.BAR_OFFSET, 0, top_z])
+        n = len(link_vis)
+        body = pb.createMultiBody(
+            baseMass=prm.robot_mass, baseCollisionShapeIndex=col, baseVisualShapeIndex=vis,
+            basePosition=[0, 0, body_h / 2],
+            linkMasses=[0.0] * n, linkCollisionShapeIndices=[-1] * n, linkVisualShapeIndices=link_vis,
+            linkPositions=link_pos, linkOrientations=[[0, 0, 0, 1]] * n,
+            linkInertialFramePositions=[[0, 0, 0]] * n, linkInertialFrameOrientations=[[0, 0, 0, 1]] * n,
+            linkParentIndices=[0] * n, linkJointTypes=[p.JOINT_FIXED] * n, linkJointAxis=[[0, 0, 1]] * n)
+        izz = 0.5 * prm.robot_mass * ROBOT_RADIUS ** 2
+        # Huge roll/pitch inertia: the robot slides and turns but never tips over.
+        pb.changeDynamics(body, -1, lateralFriction=0.0, spinningFriction=0.0, rollingFriction=0.0,
+                          restitution=prm.robot_restitution, localInertiaDiagonal=[1e3, 1e3, izz],
+                          linearDamping=0.0, angularDamping=0.0)
+        return Robot(body, team, robot_id)
+
+    def _make_ball(self) -> int:
+        pb = self.pb
+        col = pb.createCollisionShape(p.GEOM_SPHERE, radius=BALL_RADIUS)
+        vis = pb.createVisualShape(p.GEOM_SPHERE, radius=BALL_RADIUS, rgbaColor=_rgba(markers.BALL_RGB))
+        ball = pb.createMultiBody(BALL_MASS, col, vis, [0, 0, BALL_RADIUS])
+        # Rolling resistance is applied by hand in step() (a known constant deceleration);
+        # bullet's own rolling friction is off so the two do not stack.
+        pb.changeDynamics(ball, -1, restitution=self.params.ball_restitution, lateralFriction=0.0,
+                          rollingFriction=0.0, spinningFriction=0.0, linearDamping=0.0, angularDamping=0.0)
+        return ball
+
+    # --- state ----------------------------------------------------------------------------------
+    def place_robot(self, team: str, robot_id: int, x: float, y: float, phi: float) -> None:
+        r = self.robots[(team, robot_id)]
+        z = (ROBOT_HEIGHT - markers.MARKER_THICKNESS) / 2
+        self.pb.resetBasePositionAndOrientation(r.body, [x, y, z], self.pb.getQuaternionFromEuler([0, 0, phi]))
+        self.pb.resetBaseVelocity(r.body, [0, 0, 0], [0, 0, 0])
+        r.cmd[:] = 0.0
+        r.wheels[:] = 0.0
+
+    def place_ball(self, x: float, y: float, vx: float = 0.0, vy: float = 0.0) -> None:
+        self.pb.resetBasePositionAndOrientation(self.ball, [x, y, BALL_RADIUS], [0, 0, 0, 1])
+        self.pb.resetBaseVelocity(self.ball, [vx, vy, 0], [0, 0, 0])
+
+    def set_wheels(self, team: str, robot_id: int, v_left: float, v_right: float) -> None:
+        """Command wheel speeds (m/s); clamped to the motor's limit."""
+        lim = self.params.max_wheel_speed
+        self.robots[(team, robot_id)].cmd[:] = np.clip([v_left, v_right], -lim, lim)
+
+    def robot_pose(self, team: str, robot_id: int) -> tuple[float, float, float]:
+        pos, quat = self.pb.getBasePositionAndOrientation(self.robots[(team, robot_id)].body)
+        return (pos[0], pos[1], yaw_of(quat))
+
+    def robot_velocity(self, team: str, robot_id: int) -> tuple[float, float, float]:
+        lin, ang = self.pb.getBaseVelocity(self.robots[(team, robot_id)].body)
+        return (lin[0], lin[1], ang[2])
+
+    def ball_state(self) -> tuple[float, float, float, float]:
+        pos, _ = self.pb.getBasePositionAndOrientation(self.ball)
+        lin, _ = self.pb.getBaseVelocity(self.ball)
+        return (pos[0], pos[1], lin[0], lin[1])
+
+    # --- dynamics -------------------------------------------------------------------------------
+    def _drive(self, r: Robot, dt: float) -> None:
+        prm, pb = self.params, self.pb
+        # Motor: first-order lag towards the command, with an acceleration limit.
+        dv = (r.cmd - r.wheels) * min(1.0, dt / prm.motor_tau)
+        r.wheels += np.clip(dv, -prm.max_wheel_accel * dt, prm.max_wheel_accel * dt)
+        v_des = 0.5 * (r.wheels[0] + r.wheels[1])
+        w_des = (r.wheels[1] - r.wheels[0]) / prm.wheel_base
+        pos, quat = pb.getBasePositionAndOrientation(r.body)
+        lin, ang = pb.getBaseVelocity(r.body)
+        phi = yaw_of(quat)
+        c, s = math.cos(phi), math.sin(phi)
+        v_fwd = lin[0] * c + lin[1] * s
+        v_lat = -lin[0] * s + lin[1] * c
+        # Traction: the wheels servo the body towards the wheel velocities, but
+        # can push no harder than friction allows (shared by both directions).
+        servo = prm.robot_mass / (2.0 * dt)
+        f_max = prm.traction_mu * prm.robot_mass * GRAVITY
+        f_fwd = servo * (v_des - v_fwd)
+        f_lat = -servo * v_lat
+        norm = math.hypot(f_fwd, f_lat)
+        if norm > f_max:
+            f_fwd, f_lat = f_fwd * f_max / norm, f_lat * f_max / norm
+        izz = 0.5 * prm.robot_mass * ROBOT_RADIUS ** 2
+        tau_max = f_max * prm.wheel_base / 2.0
+        tau = max(-tau_max, min(tau_max, izz / (2.0 * dt) * (w_des - ang[2])))
+        fx, fy = f_fwd * c - f_lat * s, f_fwd * s + f_lat * c
+        pb.applyExternalForce(r.body, -1, [fx, fy, 0.0], pos, p.WORLD_FRAME)
+        pb.applyExternalTorque(r.body, -1, [0.0, 0.0, tau], p.WORLD_FRAME)
+
+    def _roll_ball(self) -> None:
+        lin, _ = self.pb.getBaseVelocity(self.ball)
+        speed = math.hypot(lin[0], lin[1])
+        if speed < 1e-4:
+            return
+        # Constant rolling deceleration, but never enough to reverse the ball in one step.
+        a = min(self.params.ball_rolling_decel, speed / self.params.physics_dt)
+        f = BALL_MASS * a / speed
+        pos, _ = self.pb.getBasePositionAndOrientation(self.ball)
+        self.pb.applyExternalForce(self.ball, -1, [-f * lin[0], -f * lin[1], 0.0], pos, p.WORLD_FRAME)
+
+    def step(self) -> None:
+        """Advance one physics step (params.physics_dt)."""
+        dt = self.params.physics_dt
+        for r in self.robots.values():
+            self._drive(r, dt)
+        self._roll_ball()
+        self.pb.stepSimulation()
+        self.time += dt
+
+    # --- camera ---------------------------------------------------------------------------------
+    def render(self) -> np.ndarray:
+        """The overhead camera image, (height, width, 3) uint8 RGB, row 0 at the top."""
+        prm = self.params
+        _, _, rgba, _, _ = self.pb.getCameraImage(
+            prm.camera_width, prm.camera_height, self._view, self._proj, shadow=0,
+            lightDirection=[0, 0, 1], renderer=p.ER_TINY_RENDERER, flags=p.ER_NO_SEGMENTATION_MASK)
+        rgba = np.asarray(rgba, dtype=np.uint8).reshape(prm.camera_height, prm.camera_width, 4)
+        return np.ascontiguousarray(rgba[:, :, :3])
+
+    def close(self) -> None:
+        try:
+            self.pb.disconnect()
+        except p.error:
+            pass

@@ -1,0 +1,187 @@
+"""The simulator node with real rclpy in an in-process executor.
+
+A small `Bridge` node stands in for the radio bridge: it answers every camera
+frame with one radio packet stamped with that frame, so lockstep never waits.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from std_msgs.msg import UInt8MultiArray
+
+from cmsoccer_msgs_py import convert, radio, topics
+from cmsoccer_sim import referee
+from cmsoccer_sim.sim_node import SimNode
+
+NS = convert.NS
+
+
+def sim_params(**kw):
+    base = dict(clock="lockstep", opponent="none", seed=7, lockstep_timeout=2.0)
+    base.update(kw)
+    return [Parameter(k, value=v) for k, v in base.items()]
+
+
+class Bridge(Node):
+    """Answers each frame with `command(t) -> {robot_id: (v_l, v_r)}`, or an ACK_ONLY packet."""
+
+    def __init__(self, context, command=None, garbage=None):
+        super().__init__("test_bridge", context=context)
+        self.command, self.garbage = command, garbage or {}
+        self.frames, self.infos, self.truth, self.game = [], [], [], []
+        self.seq = 0
+        self.pub = self.create_publisher(UInt8MultiArray, topics.RADIO_TX.name, topics.RADIO_TX.qos)
+        self.create_subscription(topics.CAMERA_IMAGE.type, topics.CAMERA_IMAGE.name, self.on_image,
+                                 topics.CAMERA_IMAGE.qos)
+        self.create_subscription(topics.CAMERA_INFO.type, topics.CAMERA_INFO.name, self.infos.append,
+                                 topics.CAMERA_INFO.qos)
+        t = topics.truth_team("yellow")
+        self.create_subscription(t.type, t.name, self.truth.append, t.qos)
+        self.create_subscription(topics.GAME_STATE.type, topics.GAME_STATE.name, self.game.append,
+                                 topics.GAME_STATE.qos)
+
+    def on_image(self, msg):
+        self.frames.append(msg)
+        ns = convert.ns_from_stamp(msg.header.stamp)
+        k = len(self.frames) - 1
+        if k in self.garbage:  # malformed bytes first; the sim must shrug them off
+            self.pub.publish(UInt8MultiArray(data=self.garbage[k]))
+        cmds = self.command(ns / NS) if self.command else None
+        if cmds:
+            pkt = radio.RadioPacket("yellow", self.seq, ns,
+                                    tuple(radio.WheelCommand(i, vl, vr) for i, (vl, vr) in cmds.items()))
+        else:
+            pkt = radio.RadioPacket("yellow", self.seq, ns, ack_only=True)
+        self.seq += 1
+        self.pub.publish(UInt8MultiArray(data=radio.encode(pkt)))
+
+    def sim_time(self):
+        """The latest sim time for which a frame, its camera_info and the truth have all arrived."""
+        if not (self.frames and self.infos and self.truth):
+            return -1.0
+        return min(convert.ns_from_stamp(m[-1].header.stamp) for m in (self.frames, self.infos, self.truth)) / NS
+
+    def pose_at(self, t, robot_id=0):
+        """Truth pose of our robot at sim time t (the first truth message at or after t)."""
+        for m in self.truth:
+            if convert.ns_from_stamp(m.header.stamp) >= round(t * NS):
+                p = convert.pose2d(m.poses[robot_id])
+                return np.array([p.x, p.y, p.phi])
+        raise AssertionError(f"no truth at t={t}")
+
+
+def run_sim(executor, spin, ctx, until, command=None, garbage=None, **params):
+    sim = SimNode(context=ctx, parameter_overrides=sim_params(**params))
+    bridge = Bridge(ctx, command, garbage)
+    executor.add_node(sim)
+    executor.add_node(bridge)
+    assert spin(lambda: bridge.sim_time() >= until, timeout=60.0), f"sim stalled at {bridge.sim_time()}"
+    return sim, bridge
+
+
+def test_thirty_frames_per_sim_second_of_the_right_size(executor, spin, ros_context):
+    sim, bridge = run_sim(executor, spin, ros_context, until=1.0)
+    stamps = [convert.ns_from_stamp(m.header.stamp) for m in bridge.frames]
+    in_first_second = [s for s in stamps if s < NS]
+    assert len(in_first_second) == 30
+    assert np.allclose(np.diff(stamps), NS / 30, atol=1e3)
+    img = bridge.frames[-1]
+    assert (img.encoding, img.width, img.height, img.step) == ("rgb8", 480, 270, 480 * 3)
+    assert len(img.data) == 480 * 270 * 3
+    assert img.header.frame_id == "field"
+    info_stamps = {convert.ns_from_stamp(m.header.stamp) for m in bridge.infos}
+    assert set(stamps) <= info_stamps  # camera_info with every frame, same stamp
+    # CameraInfo's P maps the field centre to the image centre.
+    cam = convert.model_from_camera_info(bridge.infos[-1])
+    assert np.allclose(cam.project([[0.0, 0.0, 0.0]])[0], [(480 - 1) / 2, (270 - 1) / 2])
+    assert sim.stats["lockstep_timeouts"] == 0
+
+
+def test_both_wheels_forward_drives_forward(executor, spin, ros_context):
+    sim, bridge = run_sim(executor, spin, ros_context, until=2.0, command=lambda t: {0: (0.5, 0.5)})
+    a, b = bridge.pose_at(1.0), bridge.pose_at(2.0)
+    heading = a[2]
+    d = b[:2] - a[:2]
+    forward = d @ [math.cos(heading), math.sin(heading)]
+    lateral = d @ [-math.sin(heading), math.cos(heading)]
+    assert 0.4 < forward < 0.55, forward   # 0.5 m/s for 1 s once up to speed
+    assert abs(lateral) < 0.01
+    assert abs(convert_wrap(b[2] - a[2])) < math.radians(2)
+    # Robot 1 got no command and stands where the kickoff put it.
+    assert np.allclose(bridge.pose_at(2.0, 1)[:2], referee.kickoff_pose("yellow", 1)[:2], atol=0.005)
+
+
+def test_opposite_wheels_turn_in_place(executor, spin, ros_context):
+    sim, bridge = run_sim(executor, spin, ros_context, until=2.0, command=lambda t: {0: (-0.3, 0.3)})
+    a, b = bridge.pose_at(1.0), bridge.pose_at(1.5)
+    assert np.linalg.norm(b[:2] - a[:2]) < 0.01
+    # 0.6 m/s wheel difference over a 0.10 m wheel base: 6 rad/s counter-clockwise.
+    turned = np.unwrap([bridge.pose_at(t)[2] for t in np.arange(1.0, 1.51, 1 / 30)])
+    rate = (turned[-1] - turned[0]) / 0.5
+    assert 5.0 < rate < 6.5, rate
+
+
+def convert_wrap(a):
+    return math.atan2(math.sin(a), math.cos(a))
+
+
+def test_goal_is_counted_and_kickoff_restores_positions(executor, spin, ros_context):
+    sim, bridge = run_sim(executor, spin, ros_context, until=1.0, command=lambda t: {2: (0.4, 0.4)})
+    assert sim.ref.phase == referee.RUNNING
+    sim.world.place_ball(1.30, 0.05, vx=1.0)  # rolling into the blue goal (yellow attacks +x)
+    assert spin(lambda: int(convert.diagnostic_values(bridge.game[-1])["score_yellow"]) == 1, timeout=60)
+    assert convert.diagnostic_values(bridge.game[-1])["phase"] == referee.GOAL
+    assert spin(lambda: bridge.game and convert.diagnostic_values(bridge.game[-1])["phase"] == referee.KICKOFF)
+    t = bridge.sim_time()
+    for i in range(5):
+        assert np.allclose(bridge.pose_at(t, i), referee.kickoff_pose("yellow", i), atol=1e-3)
+    bx, by, _, _ = sim.world.ball_state()
+    assert math.hypot(bx, by) < 1e-3
+    assert convert.diagnostic_values(bridge.game[-1])["score_blue"] == "0"
+
+
+def truth_run(executor, spin, ctx, seed):
+    cmd = lambda t: {i: (0.6 * math.sin(t * (i + 1)), 0.6 * math.cos(t * (i + 2))) for i in range(5)}
+    sim, bridge = run_sim(executor, spin, ctx, until=3.0, command=cmd, seed=seed, opponent="mix",
+                          radio_drop=0.2)
+    traj = [(convert.ns_from_stamp(m.header.stamp), [(p.position.x, p.position.y) for p in m.poses])
+            for m in bridge.truth]
+    executor.remove_node(sim)
+    executor.remove_node(bridge)
+    sim.destroy_node()
+    bridge.destroy_node()
+    return traj
+
+
+def test_two_lockstep_runs_with_one_seed_are_identical(executor, spin, ros_context):
+    a = truth_run(executor, spin, ros_context, seed=3)
+    b = truth_run(executor, spin, ros_context, seed=3)
+    n = min(len(a), len(b))
+    assert n >= 90
+    assert a[:n] == b[:n]
+    c = truth_run(executor, spin, ros_context, seed=4)  # radio drops differ with the seed
+    assert a[:n] != c[:n]
+
+
+def test_malformed_packets_leave_the_sim_running(executor, spin, ros_context):
+    good = radio.encode(radio.RadioPacket("yellow", 1, 0, (radio.WheelCommand(0, 0.1, 0.1),)))
+    bad_crc = bytearray(good)
+    bad_crc[-1] ^= 0xFF
+    raw = bytearray(good[:-2])
+    raw[16] = 9  # robot id 9 does not exist
+    unknown_id = bytes(raw) + radio.crc16_ccitt(bytes(raw)).to_bytes(2, "little")
+    raw = bytearray(good[:-2])
+    raw[17:19] = (3000).to_bytes(2, "little", signed=True)  # 3 m/s: beyond the wheel limit
+    too_fast = bytes(raw) + radio.crc16_ccitt(bytes(raw)).to_bytes(2, "little")
+    blue = radio.encode(radio.RadioPacket("blue", 1, 0, (radio.WheelCommand(0, 0.1, 0.1),)))
+    garbage = {30: b"", 31: b"\x00" * 3, 32: b"hello world, not a packet", 33: good[:-1], 34: bytes(bad_crc),
+               35: unknown_id, 36: too_fast, 37: blue, 38: bytes(range(256))}
+    sim, bridge = run_sim(executor, spin, ros_context, until=2.0, garbage=garbage)
+    assert sim.stats["radio_rejected"] == 7          # empty, short, text, truncated, crc, wrong team, junk
+    assert sim.stats["radio_bad_fields"] == 2        # unknown id, too fast
+    assert sim.stats["lockstep_timeouts"] == 0
+    assert bridge.sim_time() >= 2.0
