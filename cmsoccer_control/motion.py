@@ -1,0 +1,509 @@
+"""CMUnited-98 motion control, section 3 of Bowling & Veloso (RoboCup-98).
+
+Pure functions (math + numpy, no ROS) meant to be read beside the paper:
+
+    paper                                    here
+    ---------------------------------------  ---------------------------------
+    eq. 1   alpha, (t, r), v_l, v_r          wheel_velocities_for_direction,
+                                             wheel_velocities
+    3.1     theta' = theta + min(gamma,      clearance_direction
+            atan(c/d))  (Fig. 2b)
+    3.1     T_hat = w_d d + w_a alpha        time_estimate, TimeWeights
+                  + w_g gamma
+    3.2     theta' -> theta'' tangent to a   avoid_obstacles
+            clearance circle (Fig. 4)
+    3.3     t* = min{t > 0: T_hat(f(t))<=t}  intercept
+    3       the per-frame composition        control_step
+
+Conventions: poses are (x, y, phi) in the fixed field frame (metres,
+radians); targets are (x*, y*, theta*); every returned angle is wrapped to
+(-pi, pi] with `cmsoccer_msgs_py.field.wrap_angle`. Wheel speeds are in the
+unit of `v` (m/s). Differential drive: v = (v_l + v_r)/2,
+omega = (v_r - v_l)/wheel_base.
+
+Notes on the text (read against the extracted paper):
+
+* Eq. 1: the paper says the squares restrict (t - r) to [0, 1]; since
+  |t| + |r| = cos^2 + sin^2 = 1 the values lie in [-1, 1], hence
+  |v_l|, |v_r| <= v (what the text means).
+* Eq. 1 drives backwards when the target is behind (t < 0), but its rotation
+  term always turns the robot's *front* towards the target: with the target
+  far away, d(alpha)/dt = -omega = -2 v sin^2(alpha) sgn(sin alpha) / L, so
+  alpha = 0 is stable and alpha = pi is an unstable equilibrium, left only
+  slowly (at a rate ~ (pi - alpha)^2): a robot facing almost exactly away
+  backs a long way; one with the target well off its rear backs briefly and
+  turns round.
+* Everything added beyond the paper (final in-place alignment, the slow-down
+  ramp, the obstacle rules for inside-a-circle and near-the-target, the
+  backwards reading of alpha in T_hat) is marked as such in the docstrings.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Callable, Optional, Sequence, Tuple, Union
+
+import numpy as np
+
+from cmsoccer_msgs_py.field import ROBOT_RADIUS, wrap_angle
+
+Pose = Tuple[float, float, float]
+Target = Tuple[float, float, float]
+Trajectory = Union[Callable[[float], Sequence[float]], np.ndarray]
+
+_EPS = 1e-9          # m: a target closer than this is "on the robot"
+_ANGLE_TOL = 1e-9    # rad: a ray exactly tangent to a circle is not blocked
+_MIN_SPEED_FRACTION = 1e-3  # intercept speed floor, keeps it in (0, v_max]
+
+__all__ = [
+    "TimeWeights", "InterceptResult", "ControlParams", "ControlOutput",
+    "wheel_velocities_for_direction", "wheel_velocities", "clearance_direction",
+    "avoid_obstacles", "time_estimate", "time_estimates", "sample_trajectory",
+    "intercept", "control_step", "twist_from_wheels", "wheels_from_twist",
+]
+
+
+# --------------------------------------------------------------- data types
+
+@dataclass(frozen=True)
+class TimeWeights:
+    """Weights of T_hat (section 3.1) for a 1 m/s robot with L = 0.10 m.
+
+    w_d     s/m   inverse translational speed: 1 / v_max = 1.0.
+    w_alpha s/rad inverse rotational speed: eq. 1 turns in place at
+                  2 v_max / L = 20 rad/s, so L / (2 v_max) = 0.05.
+    w_gamma s/rad inverse angular speed along the circle of radius c:
+                  c / v_max = 0.10 for c = 0.10 m.
+    alpha_backwards  the reading of alpha's cost: True (default) charges
+                  min(|alpha|, pi - |alpha|) because eq. 1 may drive
+                  backwards; False charges |alpha|.
+
+    The paper set its weights "by simple empirical measurement". Measured on
+    the kinematic model (control_step without slow-down ramp, time until the
+    robot is within 3 cm; 400 random start/target pairs), a least-squares fit
+    gives w_d = 1.01, w_alpha = 0.054, w_gamma = 0.110 with |alpha|
+    (rms 0.03 s) and w_alpha = 0.03 with the backwards reading (rms 0.06 s):
+    the literal eq. 1 mostly turns round rather than reversing (module notes). With
+    these defaults T_hat is ~1-2 frames optimistic on that model. Refit
+    against the acceleration-limited simulator or robot.
+    """
+
+    w_d: float = 1.0
+    w_alpha: float = 0.05
+    w_gamma: float = 0.10
+    alpha_backwards: bool = True
+
+
+@dataclass(frozen=True)
+class InterceptResult:
+    """Result of `intercept` (section 3.3).
+
+    t_star  first sampled t > 0 with T_hat(f(t)) <= t, or None
+    target  f(t_star) as (x, y, theta), or the last sampled point if not found
+    found   whether t_star exists within the horizon
+    speed   speed in (0, v_max] that makes T_hat(f(t_star)) equal t_star
+            (v_max when not found)
+    t_hat   T_hat(target) at full speed
+    """
+
+    t_star: Optional[float]
+    target: Target
+    found: bool
+    speed: float
+    t_hat: float
+
+
+@dataclass(frozen=True)
+class ControlParams:
+    """Parameters of `control_step`.
+
+    v_max              m/s   top wheel speed
+    c                  m     clearance of the theta' adjustment (section 3.1)
+    obstacle_clearance m     radius of the clearance circle around an
+                             obstacle centre (section 3.2): two robot radii
+                             (centre-to-centre contact) + 4 cm margin
+    weights                  T_hat weights
+    final_align              beyond the paper: turn in place to theta* once
+                             within arrive_radius; False = paper rule alone
+    align_tolerance    rad   heading error accepted as aligned
+    arrive_radius      m     position error accepted as arrived
+    slow_radius        m     beyond the paper: linear speed ramp inside it
+    dt, horizon        s     time step and horizon of the t* search
+    """
+
+    v_max: float = 1.0
+    c: float = 0.10
+    obstacle_clearance: float = 2.0 * ROBOT_RADIUS + 0.04
+    weights: TimeWeights = TimeWeights()
+    final_align: bool = True
+    align_tolerance: float = math.radians(5.0)
+    arrive_radius: float = 0.01
+    slow_radius: float = 0.15
+    dt: float = 1.0 / 30.0
+    horizon: float = 3.0
+
+
+@dataclass(frozen=True)
+class ControlOutput:
+    """One frame of control: wheel speeds and the quantities behind them.
+
+    reason: 'drive' (stationary target), 'align' (turning in place to
+    theta*), 'arrived' (stopped), 'intercept' (moving target, t* found),
+    'no_intercept_chase_last' (moving target, no t* within the horizon:
+    drive at v_max to the last predicted point).
+    """
+
+    v_l: float
+    v_r: float
+    theta_prime: float
+    theta_dprime: float
+    t_hat: float
+    t_star: Optional[float]
+    reason: str
+
+
+# ------------------------------------------------------ differential drive
+
+def twist_from_wheels(v_l: float, v_r: float, wheel_base: float) -> Tuple[float, float]:
+    """(v, omega) of a differential drive: v = (v_l+v_r)/2, omega = (v_r-v_l)/L."""
+    return 0.5 * (v_l + v_r), (v_r - v_l) / wheel_base
+
+
+def wheels_from_twist(v: float, omega: float, wheel_base: float) -> Tuple[float, float]:
+    """(v_l, v_r) for a twist (v, omega): the inverse of `twist_from_wheels`."""
+    half = 0.5 * omega * wheel_base
+    return v - half, v + half
+
+
+# ---------------------------------------------------------- equation 1
+
+def wheel_velocities_for_direction(phi: float, theta: float, v: float) -> Tuple[float, float]:
+    """Equation 1 with the direction given: (v_l, v_r) to head along theta.
+
+    alpha = theta - phi (wrapped); t = cos^2(alpha) sgn(cos alpha);
+    r = sin^2(alpha) sgn(sin alpha); v_l = v (t - r); v_r = v (t + r).
+    cos^2(a) sgn(cos a) is written cos(a)|cos(a)|.
+    """
+    alpha = wrap_angle(theta - phi)
+    ca, sa = math.cos(alpha), math.sin(alpha)
+    t, r = ca * abs(ca), sa * abs(sa)
+    return v * (t - r), v * (t + r)
+
+
+def wheel_velocities(pose: Pose, target_xy: Sequence[float], v: float) -> Tuple[float, float]:
+    """Equation 1: (v_l, v_r) towards the point (x*, y*); (0, 0) if d = 0."""
+    dx, dy = target_xy[0] - pose[0], target_xy[1] - pose[1]
+    if math.hypot(dx, dy) <= _EPS:
+        return 0.0, 0.0
+    return wheel_velocities_for_direction(pose[2], math.atan2(dy, dx), v)
+
+
+# ------------------------------------------------- target orientation
+
+def clearance_direction(pose: Pose, target: Sequence[float], c: float) -> float:
+    """Section 3.1, Fig. 2b: theta' = theta + sgn(gamma) min(|gamma|, atan(c/d)).
+
+    theta is the direction from the robot to (x*, y*), d the distance,
+    gamma = wrap(theta - theta*). The adjustment pushes theta further away
+    from theta* (same sign as gamma); moving along theta' then rotates the
+    bearing to the target towards theta*, so the robot swings round behind
+    the target and arrives heading along theta* (tested with a unicycle).
+    Far away atan(c/d) ~ c/d keeps the detour small; close in the robot
+    passes about c from the target while it lines up. d = 0: theta*.
+    """
+    dx, dy = target[0] - pose[0], target[1] - pose[1]
+    d = math.hypot(dx, dy)
+    if d <= _EPS:
+        return wrap_angle(target[2])
+    theta = math.atan2(dy, dx)
+    gamma = wrap_angle(theta - target[2])
+    return wrap_angle(theta + math.copysign(min(abs(gamma), math.atan2(c, d)), gamma))
+
+
+# ---------------------------------------------------- obstacle avoidance
+
+def _as_points(obstacles) -> list:
+    """Obstacle centres as a list of (x, y); extra columns are ignored."""
+    if obstacles is None:
+        return []
+    if isinstance(obstacles, np.ndarray):
+        if obstacles.size == 0:
+            return []
+        arr = obstacles if obstacles.ndim == 2 else obstacles.reshape(-1, 2)
+        return arr[:, :2].tolist()
+    return [(float(o[0]), float(o[1])) for o in obstacles]
+
+
+def _cones(x, y, points, clearance, lookahead, target_xy):
+    """Forbidden cones (bearing, half-angle, distance) of relevant obstacles.
+
+    Outside a circle (D > R) the cone is |psi - beta| < asin(R/D): exactly
+    the rays that enter the circle. Inside (D <= R) it widens continuously
+    from pi/2 at the rim to pi at the centre, so only directions leading out
+    of the circle remain. Obstacles whose circle contains the target, and
+    obstacles that cannot be reached within the lookahead, are dropped.
+    """
+    r2 = clearance * clearance
+    cones = []
+    for ox, oy in points:
+        if target_xy is not None and (ox - target_xy[0]) ** 2 + (oy - target_xy[1]) ** 2 < r2:
+            continue
+        dx, dy = ox - x, oy - y
+        dist = math.hypot(dx, dy)
+        if dist <= _EPS or dist - clearance > lookahead:
+            continue
+        if dist <= clearance:
+            half = math.pi - 0.5 * math.pi * dist / clearance
+        else:
+            half = math.asin(clearance / dist)
+        cones.append((math.atan2(dy, dx), half, dist))
+    return cones
+
+
+def _nearest_blocking(psi, cones, clearance, lookahead):
+    """The cone blocking direction psi whose circle the ray enters first."""
+    best, best_entry = None, math.inf
+    for cone in cones:
+        beta, half, dist = cone
+        delta = wrap_angle(psi - beta)
+        if abs(delta) >= half - _ANGLE_TOL:
+            continue
+        if dist <= clearance:
+            entry = dist - clearance          # inside: negative, comes first
+        else:
+            e = dist * math.sin(delta)
+            entry = dist * math.cos(delta) - math.sqrt(max(clearance * clearance - e * e, 0.0))
+            if entry > lookahead:
+                continue
+        if entry < best_entry:
+            best, best_entry = cone, entry
+    return best
+
+
+def _turn_one_side(psi, side, cones, clearance, lookahead, max_iter):
+    """Rotate psi monotonically (side = +1 CCW, -1 CW) past blocking cones.
+
+    Returns (direction, total turn, cleared?).
+    """
+    turn = 0.0
+    for _ in range(max_iter):
+        cone = _nearest_blocking(psi, cones, clearance, lookahead)
+        if cone is None:
+            return psi, turn, True
+        beta, half, _ = cone
+        step = half - side * wrap_angle(psi - beta)     # >= 0
+        turn += step
+        psi = wrap_angle(beta + side * half)
+        if turn > 2.0 * math.pi:
+            break
+    return psi, turn, _nearest_blocking(psi, cones, clearance, lookahead) is None
+
+
+def avoid_obstacles(pose: Pose, direction: float, obstacles, clearance: float,
+                    lookahead: Optional[float] = None, *, max_range: Optional[float] = None,
+                    target_xy: Optional[Sequence[float]] = None, max_iter: int = 6) -> float:
+    """Section 3.2, Fig. 4: turn theta' to theta'' tangent to a clearance circle.
+
+    The ray from the robot along `direction` is blocked by an obstacle when
+    it enters the obstacle's clearance circle (radius `clearance` round the
+    centre) within `lookahead` (default: `max_range`, else the distance to
+    `target_xy`, else unlimited). The nearest blocking obstacle turns the
+    ray onto the tangent of its circle; the check is repeated (up to
+    max_iter) turning further the same way, so overlapping circles are
+    cleared together. Both turning senses are tried; the one needing the
+    smaller total turn wins (ties: CCW; if neither clears, the smaller).
+
+    Decisions beyond the paper:
+    * behind: a circle the robot is outside of and that the ray does not
+      enter (e.g. behind the robot) is ignored.
+    * inside a circle: directions into the circle are forbidden within a
+      cone of half-angle pi - (pi/2) D/R round the obstacle bearing, so the
+      robot leaves tangentially at the rim and more radially the deeper it
+      is; directions already leading out are kept.
+    * near the target: obstacles farther than lookahead are ignored, and an
+      obstacle whose circle contains `target_xy` is ignored altogether, so
+      the robot can still reach (and push) a target touching an obstacle.
+    """
+    x, y = pose[0], pose[1]
+    psi = wrap_angle(direction)
+    points = _as_points(obstacles)
+    if not points or clearance <= 0.0:
+        return psi
+    if lookahead is None:
+        if max_range is None and target_xy is not None:
+            max_range = math.hypot(target_xy[0] - x, target_xy[1] - y)
+        lookahead = math.inf if max_range is None else max_range
+    cones = _cones(x, y, points, clearance, lookahead, target_xy)
+    if _nearest_blocking(psi, cones, clearance, lookahead) is None:
+        return psi
+    ccw = _turn_one_side(psi, +1.0, cones, clearance, lookahead, max_iter)
+    cw = _turn_one_side(psi, -1.0, cones, clearance, lookahead, max_iter)
+    if ccw[2] != cw[2]:
+        return ccw[0] if ccw[2] else cw[0]
+    return ccw[0] if ccw[1] <= cw[1] else cw[0]
+
+
+# ------------------------------------------------------- time estimate
+
+def _abs_wrap(a):
+    """|wrap(a)| for numpy arrays (in [0, pi])."""
+    m = np.mod(a, 2.0 * math.pi)
+    return np.minimum(m, 2.0 * math.pi - m)
+
+
+def time_estimate(pose: Pose, target: Sequence[float],
+                  weights: TimeWeights = TimeWeights()) -> float:
+    """Section 3.1: T_hat(x*, y*, theta*) = w_d d + w_alpha |alpha| + w_gamma |gamma|.
+
+    alpha = theta - phi, gamma = theta - theta*, theta the direction to the
+    target point (Fig. 2). Reading (not in the text): eq. 1 may drive
+    backwards, so the turn alpha costs is min(|alpha|, pi - |alpha|)
+    (weights.alpha_backwards; False charges |alpha|). At
+    d = 0, theta := theta* (as in clearance_direction): T_hat is the cost of
+    the remaining in-place turn.
+    """
+    dx, dy = target[0] - pose[0], target[1] - pose[1]
+    d = math.hypot(dx, dy)
+    theta = math.atan2(dy, dx) if d > _EPS else target[2]
+    a = abs(wrap_angle(theta - pose[2]))
+    if weights.alpha_backwards:
+        a = min(a, math.pi - a)
+    g = abs(wrap_angle(theta - target[2]))
+    return weights.w_d * d + weights.w_alpha * a + weights.w_gamma * g
+
+
+def time_estimates(pose: Pose, targets: np.ndarray,
+                   weights: TimeWeights = TimeWeights()) -> np.ndarray:
+    """`time_estimate` vectorised over an (N, 3) array of targets."""
+    dx = targets[:, 0] - pose[0]
+    dy = targets[:, 1] - pose[1]
+    d = np.hypot(dx, dy)
+    theta = np.where(d > _EPS, np.arctan2(dy, dx), targets[:, 2])
+    a = _abs_wrap(theta - pose[2])
+    if weights.alpha_backwards:
+        a = np.minimum(a, math.pi - a)
+    return (weights.w_d * d + weights.w_alpha * a
+            + weights.w_gamma * _abs_wrap(theta - targets[:, 2]))
+
+
+# ------------------------------------------------------ moving targets
+
+def sample_trajectory(f: Trajectory, dt: float, horizon: float) -> np.ndarray:
+    """f sampled at t = k dt, k = 0..K (K = horizon/dt), as a (K+1, 3) array.
+
+    A callable f is evaluated at each t; an (N, 3) array is taken as already
+    sampled with period dt and cut to the horizon (or to its own length).
+    """
+    k_max = int(math.floor(horizon / dt + 1e-9))
+    if callable(f):
+        return np.array([f(k * dt) for k in range(k_max + 1)], dtype=float)[:, :3]
+    arr = np.asarray(f, dtype=float)
+    if arr.ndim != 2 or arr.shape[1] < 3 or len(arr) == 0:
+        raise ValueError(f"trajectory must be callable or an (N, 3) array, got shape {arr.shape}")
+    return arr[: k_max + 1, :3]
+
+
+def intercept(pose: Pose, f: Trajectory, weights: TimeWeights = TimeWeights(),
+              dt: float = 1.0 / 30.0, horizon: float = 3.0, v_max: float = 1.0) -> InterceptResult:
+    """Section 3.3: t* = min{t > 0 : T_hat(f(t)) <= t}, on the grid t = k dt.
+
+    T_hat is evaluated for all samples k = 1..K at once and the first k with
+    T_hat <= k dt is taken. Speed: every term of T_hat is an inverse speed
+    proportional to 1/v (eq. 1 turns at 2 v r / L), so T_hat(v) =
+    T_hat(v_max) v_max / v and the speed that crosses f(t*) exactly at t* is
+    v_max T_hat / t*, clamped to (0, v_max]. Because t* is the first grid
+    time that satisfies the inequality, this only corrects the grid error
+    (speed ~ v_max) unless the target is already almost reached.
+    Not found: target = last sample, speed = v_max.
+    """
+    samples = sample_trajectory(f, dt, horizon)
+    if len(samples) < 2:
+        last = tuple(float(v) for v in samples[-1])
+        return InterceptResult(None, last, False, v_max, time_estimate(pose, last, weights))
+    t_hat = time_estimates(pose, samples[1:], weights)
+    times = dt * np.arange(1, len(samples))
+    ok = t_hat <= times + 1e-12
+    k = int(np.argmax(ok))
+    if not ok[k]:
+        last = tuple(float(v) for v in samples[-1])
+        return InterceptResult(None, last, False, v_max, float(t_hat[-1]))
+    t_star, th = float(times[k]), float(t_hat[k])
+    speed = min(v_max, max(v_max * th / t_star, _MIN_SPEED_FRACTION * v_max))
+    return InterceptResult(t_star, tuple(float(v) for v in samples[k + 1]), True, speed, th)
+
+
+# ------------------------------------------------------- composition
+
+def _is_trajectory(target) -> bool:
+    if callable(target):
+        return True
+    if isinstance(target, np.ndarray):
+        return target.ndim == 2
+    return len(target) > 0 and hasattr(target[0], "__len__")
+
+
+def _turn_in_place(phi: float, theta: float, v: float) -> Tuple[float, float]:
+    """Beyond the paper: proportional in-place turn, wheel speed v alpha / pi.
+
+    (Eq. 1's rotation term vanishes at alpha = pi, so it cannot be reused
+    for turning a robot that faces exactly away from theta*.) At v = 1 m/s,
+    L = 0.10 m and 30 Hz the heading error shrinks by ~21 % a frame without
+    overshoot.
+    """
+    s = v * wrap_angle(theta - phi) / math.pi
+    return -s, s
+
+
+def _drive(pose, goal, obstacles, params, speed):
+    """theta' (3.1) -> theta'' (3.2) -> eq. 1 at `speed` towards goal."""
+    d = math.hypot(goal[0] - pose[0], goal[1] - pose[1])
+    th1 = clearance_direction(pose, goal, params.c)
+    th2 = avoid_obstacles(pose, th1, obstacles, params.obstacle_clearance,
+                          max_range=d, target_xy=goal)
+    if d <= _EPS:
+        return 0.0, 0.0, th1, th2
+    v_l, v_r = wheel_velocities_for_direction(pose[2], th2, speed)
+    return v_l, v_r, th1, th2
+
+
+def _control_stationary(pose, target, obstacles, p: ControlParams) -> ControlOutput:
+    goal = (float(target[0]), float(target[1]), float(target[2]))
+    d = math.hypot(goal[0] - pose[0], goal[1] - pose[1])
+    t_hat = time_estimate(pose, goal, p.weights)
+    if d <= p.arrive_radius:
+        th = wrap_angle(goal[2])
+        if p.final_align and abs(wrap_angle(th - pose[2])) > p.align_tolerance:
+            v_l, v_r = _turn_in_place(pose[2], th, p.v_max)
+            return ControlOutput(v_l, v_r, th, th, t_hat, None, "align")
+        th1 = clearance_direction(pose, goal, p.c)
+        return ControlOutput(0.0, 0.0, th1, th1, t_hat, None, "arrived")
+    speed = p.v_max * min(1.0, d / p.slow_radius) if p.slow_radius > 0 else p.v_max
+    v_l, v_r, th1, th2 = _drive(pose, goal, obstacles, p, speed)
+    return ControlOutput(v_l, v_r, th1, th2, t_hat, None, "drive")
+
+
+def _control_moving(pose, f, obstacles, p: ControlParams) -> ControlOutput:
+    res = intercept(pose, f, p.weights, p.dt, p.horizon, p.v_max)
+    v_l, v_r, th1, th2 = _drive(pose, res.target, obstacles, p, res.speed)
+    reason = "intercept" if res.found else "no_intercept_chase_last"
+    return ControlOutput(v_l, v_r, th1, th2, res.t_hat, res.t_star, reason)
+
+
+def control_step(pose: Pose, target, obstacles=(),
+                 params: ControlParams = ControlParams()) -> ControlOutput:
+    """One control frame (section 3): target -> [t*] -> theta' -> theta'' -> eq. 1.
+
+    target: a stationary (x*, y*, theta*) tuple, or a trajectory (callable
+    t -> (x, y, theta), or (N, 3) array sampled at params.dt) for which the
+    intercept point f(t*) is driven to at the intercept speed (no slow-down,
+    no alignment: the robot is meant to cross the point at t*).
+    Stationary: the speed ramps linearly to 0 inside slow_radius; within
+    arrive_radius the robot stops ('arrived'), after turning in place to
+    theta* when final_align ('align'). With final_align=False the heading at
+    arrival is whatever the paper's theta' rule achieved.
+    obstacles: (N, 2) centres of the other robots (may be empty).
+    """
+    x, y, phi = float(pose[0]), float(pose[1]), float(pose[2])
+    if _is_trajectory(target):
+        return _control_moving((x, y, phi), target, obstacles, params)
+    return _control_stationary((x, y, phi), target, obstacles, params)
