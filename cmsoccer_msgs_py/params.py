@@ -11,6 +11,7 @@ from dataclasses import dataclass
 from types import SimpleNamespace
 from typing import Any
 
+from rclpy.parameter import Parameter
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
                                 ParameterType)
 
@@ -45,7 +46,13 @@ def descriptor(p: Param) -> ParameterDescriptor:
 def declare_all(node, params: list[Param]) -> SimpleNamespace:
     """Declare every parameter; raise ValueError naming a bad choice or range."""
     out = {}
+    overrides = getattr(node, "_parameter_overrides", {})
     for p in params:
+        # `-p duration:=3` arrives as an integer; accept it for a float parameter
+        # (ROS would otherwise refuse it with a type error, a classic trap).
+        given = overrides.get(p.name)
+        if isinstance(p.default, float) and given is not None and given.type_ == Parameter.Type.INTEGER:
+            overrides[p.name] = Parameter(p.name, value=float(given.value))
         value = node.declare_parameter(p.name, p.default, descriptor(p)).value
         if p.choices and value not in p.choices:
             raise ValueError(f"parameter {p.name}={value!r}: must be one of {p.choices}")

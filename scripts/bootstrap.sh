@@ -51,14 +51,21 @@ _bootstrap() {
   local pip=("$VENV/bin/python" -m pip install --progress-bar off)
   _say "[2/6] build tools and numpy"
   "${pip[@]}" "$(_req setuptools)" "$(_req wheel)" "$(_req numpy)" || _die "numpy install failed"
-  if ! "$VENV/bin/python" -c 'import pybullet, sys; sys.exit(0 if pybullet.isNumpyEnabled() else 1)' >/dev/null 2>&1; then
-    _say "[3/6] building pybullet from source against numpy (no cp312 wheel; about 4 minutes on 2 cores)"
-    "${pip[@]}" --no-build-isolation --no-cache-dir --force-reinstall --no-deps "$(_req pybullet)" \
+  local numpy_ok=(-c 'import pybullet, sys; sys.exit(0 if pybullet.isNumpyEnabled() else 1)')
+  if ! "$VENV/bin/python" "${numpy_ok[@]}" >/dev/null 2>&1; then
+    _say "[3/6] pybullet against numpy (no cp312 wheel: built from source, about 4 minutes on 2 cores,"
+    _say "      unless pip's cache holds a wheel from an earlier build)"
+    "${pip[@]}" --no-build-isolation --force-reinstall --no-deps "$(_req pybullet)" \
       || _die "pybullet build failed"
+    if ! "$VENV/bin/python" "${numpy_ok[@]}" >/dev/null 2>&1; then
+      _say "      the cached pybullet wheel was built without numpy: rebuilding from source"
+      "${pip[@]}" --no-build-isolation --no-cache-dir --force-reinstall --no-deps "$(_req pybullet)" \
+        || _die "pybullet build failed"
+    fi
   else
     _say "[3/6] pybullet already built with numpy"
   fi
-  "$VENV/bin/python" -c 'import pybullet, sys; sys.exit(0 if pybullet.isNumpyEnabled() else 1)' >/dev/null 2>&1 \
+  "$VENV/bin/python" "${numpy_ok[@]}" >/dev/null 2>&1 \
     || _die "pybullet was built without numpy (pybullet.isNumpyEnabled() == 0): camera frames would be 2x slower.
   Remove .venv and run again; numpy must be installed before pybullet is built with --no-build-isolation."
   if [ $sys_ros = 0 ]; then

@@ -1,0 +1,105 @@
+#!/usr/bin/env bash
+# ./launch.sh [options]: run the node graph as separate processes and record a bag.
+set -euo pipefail
+
+usage() {
+  cat <<'USAGE'
+usage: ./launch.sh [--duration S] [--seed N] [--clock realtime|lockstep] [--opponent POLICY]
+                   [--no-record] [--help]
+
+Starts every node of the graph as its own process (logs per node under
+runs/<UTC time>_<seed>/), plays until --duration sim seconds have passed,
+prints the score and stops everything. Ctrl-C stops all nodes within 5 s.
+Exits non-zero if any node died, naming it.
+
+  --duration S    sim seconds to play (default 60; 0 = until Ctrl-C)
+  --seed N        random seed (default 1)
+  --clock MODE    realtime (default) or lockstep (as fast as the graph allows)
+  --opponent P    none, static, goalie, defenders, chaser, mix (default)
+  --no-record     do not write a bag
+  --help          this text
+USAGE
+}
+
+DURATION=60 SEED=1 CLOCK=realtime OPPONENT=mix RECORD=1
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --duration) DURATION="$2"; shift 2 ;;
+    --seed) SEED="$2"; shift 2 ;;
+    --clock) CLOCK="$2"; shift 2 ;;
+    --opponent) OPPONENT="$2"; shift 2 ;;
+    --no-record) RECORD=0; shift ;;
+    -h|--help) usage; exit 0 ;;
+    *) echo "launch.sh: unknown option $1" >&2; usage >&2; exit 2 ;;
+  esac
+done
+case "$CLOCK" in realtime|lockstep) ;; *) echo "launch.sh: --clock must be realtime or lockstep" >&2; exit 2 ;; esac
+
+source "$(dirname "$0")/scripts/bootstrap.sh"
+cd "$ROOT"
+RUN="$ROOT/runs/$(date -u +%Y%m%dT%H%M%SZ)_$SEED"
+mkdir -p "$RUN"
+echo "launch.sh: run folder $RUN (ROS_DOMAIN_ID=${ROS_DOMAIN_ID:-0})"
+
+# Job control: each node runs in its own process group, so its SIGINT is not
+# ignored (bash ignores it for background jobs otherwise) and Ctrl-C reaches
+# this script alone, which then stops the nodes in order.
+set -m
+declare -A PIDS=()
+ORDER=()
+start() { # start NAME MODULE ARGS...: one node, one process, one log
+  local name="$1" module="$2"; shift 2
+  python -m "$module" --ros-args "$@" >"$RUN/$name.log" 2>&1 &
+  PIDS[$name]=$!
+  ORDER+=("$name")
+  echo "launch.sh: started $name (pid ${PIDS[$name]}, log $RUN/$name.log)"
+}
+
+# The graph. Later issues add their nodes here.
+start sim cmsoccer_sim.sim_node --params-file config/sim.yaml \
+  -p duration:="$DURATION" -p seed:="$SEED" -p clock:="$CLOCK" -p opponent:="$OPPONENT"
+
+STOPPING=0
+stop_all() {
+  STOPPING=1
+  local n
+  for n in "${ORDER[@]}"; do kill -INT "${PIDS[$n]}" 2>/dev/null || true; done
+  for _ in $(seq 50); do  # up to 5 s for a clean exit
+    local alive=0
+    for n in "${ORDER[@]}"; do kill -0 "${PIDS[$n]}" 2>/dev/null && alive=1; done
+    [ $alive = 0 ] && return
+    sleep 0.1
+  done
+  for n in "${ORDER[@]}"; do
+    if kill -0 "${PIDS[$n]}" 2>/dev/null; then
+      echo "launch.sh: $n did not stop within 5 s: killed" >&2
+      kill -KILL "${PIDS[$n]}" 2>/dev/null || true
+    fi
+  done
+}
+trap 'echo; echo "launch.sh: stopping"; stop_all' INT TERM
+
+DIED=()
+# Wait for the sim to finish (duration reached) or for anything to die.
+while [ $STOPPING = 0 ]; do
+  if ! kill -0 "${PIDS[sim]}" 2>/dev/null; then break; fi
+  for n in "${ORDER[@]}"; do
+    if ! kill -0 "${PIDS[$n]}" 2>/dev/null; then DIED+=("$n"); fi
+  done
+  [ ${#DIED[@]} -gt 0 ] && break
+  sleep 0.2
+done
+if [ $STOPPING = 0 ]; then
+  sim_rc=0; wait "${PIDS[sim]}" 2>/dev/null || sim_rc=$?
+  [ "${#DIED[@]}" -eq 0 ] && [ $sim_rc -ne 0 ] && DIED+=("sim (exit $sim_rc)")
+  stop_all
+fi
+trap - INT TERM
+for n in "${ORDER[@]}"; do wait "${PIDS[$n]}" 2>/dev/null || true; done
+
+grep -h "final score" "$RUN/sim.log" | sed 's/.*duration/launch.sh: duration/' || true
+if [ ${#DIED[@]} -gt 0 ]; then
+  echo "launch.sh: node(s) died: ${DIED[*]} (see their logs in $RUN)" >&2
+  exit 1
+fi
+echo "launch.sh: done; logs in $RUN"
