@@ -62,3 +62,19 @@ def declare_all(node, params: list[Param]) -> SimpleNamespace:
 
 def defaults(params: list[Param]) -> dict:
     return {p.name: p.default for p in params}
+
+
+def dataclass_params(instance, docs: dict) -> list[Param]:
+    """Params for every field of a pure-core parameter dataclass.
+
+    docs: field name -> (description, min, max) (min/max None for bool/str).
+    A field without docs is an error, so a new core parameter cannot slip
+    into a node undocumented.
+    """
+    out = []
+    for name, value in vars(instance).items():
+        if name not in docs:
+            raise KeyError(f"parameter {name} of {type(instance).__name__} has no description")
+        desc, lo, hi = docs[name]
+        out.append(Param(name, value, desc, lo, hi))
+    return out

@@ -43,6 +43,7 @@ class WorldParams:
     camera_fov_y_deg: float = 26.0
     camera_z: float = 4.0             # m above the floor
     patterned_teams: tuple[str, ...] = ("yellow",)
+    draw_floor: bool = False          # a green floor quad: 4x slower camera (bench/sim.py)
 
 
 def yaw_of(quat) -> float:
@@ -101,8 +102,12 @@ class World:
         # per frame at 320x180 (measured); without it the camera is 4x faster.
         # (A body without a visual shape is drawn from its collision shape, so the
         # plane gets a 1 mm visual box far below the camera's near plane instead.)
-        hidden = pb.createVisualShape(p.GEOM_BOX, halfExtents=[0.001] * 3, visualFramePosition=[0, 0, -50])
-        self.floor = pb.createMultiBody(0, pb.createCollisionShape(p.GEOM_PLANE), hidden, [0, 0, 0])
+        if self.params.draw_floor:
+            vis = pb.createVisualShape(p.GEOM_BOX, halfExtents=[HALF_LENGTH + 0.4, HALF_WIDTH + 0.4, 0.001],
+                                       rgbaColor=_rgba((30, 100, 40)))
+        else:
+            vis = pb.createVisualShape(p.GEOM_BOX, halfExtents=[0.001] * 3, visualFramePosition=[0, 0, -50])
+        self.floor = pb.createMultiBody(0, pb.createCollisionShape(p.GEOM_PLANE), vis, [0, 0, 0])
         pb.changeDynamics(self.floor, -1, lateralFriction=0.5, restitution=0.0)
         # Side walls along x.
         for s in (-1, 1):

@@ -4,6 +4,9 @@
 # ros__parameters dict as it is (use_sim_time is ignored). Copy and edit.
 ball_filter:
   ros__parameters:
+    # our team: its /vision/<team> message marks every camera frame (a frame
+    # without /vision/ball is a missed detection)
+    team: "yellow"
     # white-noise acceleration spectral density q of the constant-velocity model, m^2/s^3
     accel_noise_psd: 0.005
     # std of one tracker detection per axis, m

@@ -472,6 +472,7 @@ def test_config_yaml_equals_the_defaults():
         doc = yaml.safe_load(fh)
     ros = dict(doc["ball_filter"]["ros__parameters"])
     ros.pop("use_sim_time", None)
+    assert ros.pop("team") == "yellow"   # the node's own parameter, not the filter's
     defaults = BallFilterParams()
     assert BallFilterParams.from_dict(ros) == defaults
     assert set(ros) == set(defaults.to_dict())                  # every parameter is listed

@@ -1,0 +1,79 @@
+"""ball_filter node in an in-process executor: stamps, coasting, bad input."""
+from __future__ import annotations
+
+import math
+
+from geometry_msgs.msg import PointStamped, PoseArray
+from rclpy.node import Node
+
+from cmsoccer_control.ball_filter_node import BallFilterNode
+from cmsoccer_msgs_py import convert, topics
+
+NS = convert.NS
+
+
+class Feeder(Node):
+    def __init__(self, ctx):
+        super().__init__("feeder", context=ctx)
+        self.ball = self.create_publisher(PointStamped, topics.VISION_BALL.name, topics.VISION_BALL.qos)
+        t = topics.vision_team("yellow")
+        self.tick = self.create_publisher(PoseArray, t.name, t.qos)
+        self.states, self.preds = [], []
+        self.create_subscription(topics.BALL_STATE.type, topics.BALL_STATE.name, self.states.append,
+                                 topics.BALL_STATE.qos)
+        self.create_subscription(topics.BALL_PREDICTION.type, topics.BALL_PREDICTION.name, self.preds.append,
+                                 topics.BALL_PREDICTION.qos)
+
+    def frame(self, k, xy):
+        ns = k * NS // 30
+        if xy is not None:
+            m = PointStamped(header=convert.header(ns))
+            m.point.x, m.point.y = xy
+            self.ball.publish(m)
+        self.tick.publish(PoseArray(header=convert.header(ns)))
+
+
+def rolling(k, v0=1.0, a=0.4):
+    t = k / 30
+    return (-0.5 + v0 * t - 0.5 * a * t * t, 0.1)
+
+
+def test_states_keep_the_frame_stamp_and_coast_through_gaps(executor, spin, ros_context):
+    node, feed = BallFilterNode(context=ros_context), Feeder(ros_context)
+    executor.add_node(node)
+    executor.add_node(feed)
+    assert spin(lambda: node.count_subscribers(topics.BALL_STATE.name) >= 1 and
+                feed.count_subscribers(topics.VISION_BALL.name) >= 1)
+    for k in range(40):
+        feed.frame(k, None if 20 <= k < 24 else rolling(k))  # 4 frames unseen
+        assert spin(lambda: feed.states and convert.ns_from_stamp(feed.states[-1].header.stamp) == k * NS // 30,
+                    timeout=10), k
+    stamps = [convert.ns_from_stamp(s.header.stamp) for s in feed.states]
+    assert stamps == sorted(set(stamps))
+    last = feed.states[-1]
+    t = 39 / 30
+    assert math.isclose(last.twist.twist.linear.x, 1.0 - 0.4 * t, abs_tol=0.05)
+    assert last.pose.covariance[0] > 0
+    # Coasting frames grow the position variance.
+    var = {convert.ns_from_stamp(s.header.stamp): s.pose.covariance[0] for s in feed.states}
+    assert var[23 * NS // 30] > var[20 * NS // 30] > var[19 * NS // 30]
+    assert spin(lambda: convert.ns_from_stamp(feed.preds[-1].header.stamp) == stamps[-1])
+    pred = feed.preds[-1]
+    assert len(pred.poses) == 60
+    assert convert.ns_from_stamp(pred.poses[0].header.stamp) == stamps[-1] + round(NS / 30)
+
+
+def test_nan_measurement_is_skipped_and_node_lives(executor, spin, ros_context):
+    node, feed = BallFilterNode(context=ros_context), Feeder(ros_context)
+    executor.add_node(node)
+    executor.add_node(feed)
+    assert spin(lambda: feed.count_subscribers(topics.VISION_BALL.name) >= 1)
+    for k in range(10):
+        feed.frame(k, rolling(k))
+    assert spin(lambda: len(feed.states) >= 10)
+    before = node.filter.state.copy()
+    feed.frame(10, (float("nan"), 0.0))
+    feed.frame(11, rolling(11))
+    assert spin(lambda: convert.ns_from_stamp(feed.states[-1].header.stamp) == 11 * NS // 30)
+    assert all(math.isfinite(s.pose.pose.position.x) for s in feed.states)
+    assert not (node.filter.state == before).all()  # still filtering
