@@ -9,6 +9,7 @@ PACKAGE = "cmsoccer"
 NODES = {
     "sim": "cmsoccer_sim.sim_node:main",
     "ball_filter": "cmsoccer_control.ball_filter_node:main",
+    "motion_controller": "cmsoccer_control.motion_controller_node:main",
 }
 
 setup(

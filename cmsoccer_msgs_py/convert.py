@@ -137,3 +137,45 @@ def diagnostic_status(name: str, message: str, values: dict, level=DiagnosticSta
 
 def diagnostic_values(msg: DiagnosticStatus) -> dict:
     return {kv.key: kv.value for kv in msg.values}
+
+
+def path_from_poses(ns: int, poses, stamps_ns=None):
+    """nav_msgs/Path of (x, y, theta) poses; one pose is a stationary target,
+    several are f(t) with each pose at its own future stamp (stamps_ns)."""
+    from geometry_msgs.msg import PoseStamped
+    from nav_msgs.msg import Path
+    path = Path(header=header(ns))
+    for i, (x, y, th) in enumerate(poses):
+        ps = PoseStamped(header=header(ns if stamps_ns is None else int(stamps_ns[i])))
+        ps.pose.position.x, ps.pose.position.y = float(x), float(y)
+        ps.pose.orientation = quaternion_from_yaw(float(th))
+        path.poses.append(ps)
+    return path
+
+
+def target_from_path(msg, now_ns: int, dt: float, horizon: float):
+    """A target for the motion core from a nav_msgs/Path.
+
+    One pose: the stationary tuple (x*, y*, theta*). Several: f(t) resampled
+    on t = k dt, k = 0..round(horizon/dt), t relative to `now_ns` (linear in
+    x, y and unwrapped theta; held constant beyond the ends), as an (N, 3)
+    array. ValueError for an empty path or a non-finite value.
+    """
+    n = len(msg.poses)
+    if n == 0:
+        raise ValueError("empty target path")
+    xyz = np.array([(p.pose.position.x, p.pose.position.y, yaw_from_quaternion(p.pose.orientation))
+                    for p in msg.poses], dtype=float)
+    if not np.all(np.isfinite(xyz)):
+        raise ValueError("target path has a non-finite pose")
+    if n == 1:
+        return tuple(float(v) for v in xyz[0])
+    t = np.array([ns_from_stamp(p.header.stamp) - now_ns for p in msg.poses], dtype=float) / NS
+    if np.any(np.diff(t) <= 0):
+        raise ValueError("target path stamps are not increasing")
+    grid = np.arange(round(horizon / dt) + 1) * dt
+    th = np.unwrap(xyz[:, 2])
+    out = np.column_stack([np.interp(grid, t, xyz[:, 0]), np.interp(grid, t, xyz[:, 1]),
+                           np.interp(grid, t, th)])
+    out[:, 2] = (out[:, 2] + np.pi) % (2 * np.pi) - np.pi
+    return out

@@ -91,11 +91,15 @@ class CameraModel:
         return CameraModel(width, height, K / K[2, 2], R, t)
 
 
-def overhead_camera(width: int, height: int, fov_y_deg: float, cam_height: float) -> CameraModel:
+def overhead_camera(width: int, height: int, fov_y_deg: float, cam_height: float,
+                    principal_point: tuple[float, float] | None = None) -> CameraModel:
     """A camera at (0, 0, cam_height) looking straight down: image u along +x,
-    image v along -y (so the field appears as on a map, +x to the right)."""
+    image v along -y (so the field appears as on a map, +x to the right).
+
+    principal_point defaults to the image centre ((w-1)/2, (h-1)/2)."""
     fy = (height / 2.0) / math.tan(math.radians(fov_y_deg) / 2.0)
-    K = np.array([[fy, 0.0, (width - 1) / 2.0], [0.0, fy, (height - 1) / 2.0], [0.0, 0.0, 1.0]])
+    cx, cy = principal_point or ((width - 1) / 2.0, (height - 1) / 2.0)
+    K = np.array([[fy, 0.0, cx], [0.0, fy, cy], [0.0, 0.0, 1.0]])
     R = np.diag([1.0, -1.0, -1.0])
     t = np.array([0.0, 0.0, cam_height])
     return CameraModel(width, height, K, R, t)

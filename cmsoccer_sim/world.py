@@ -80,8 +80,12 @@ class World:
             for i in range(ROBOTS_PER_TEAM):
                 self.robots[(team, i)] = self._make_robot(team, i)
         self.ball = self._make_ball()
-        self.camera: CameraModel = overhead_camera(params.camera_width, params.camera_height,
-                                                   params.camera_fov_y_deg, params.camera_z)
+        # TinyRenderer's principal point, measured on rendered frames (320x180,
+        # 480x270, 481x271): (w/2, h/2 - 1), half a pixel off the image centre
+        # in both axes. CameraInfo carries this, so vision maps pixels exactly.
+        self.camera: CameraModel = overhead_camera(
+            params.camera_width, params.camera_height, params.camera_fov_y_deg, params.camera_z,
+            principal_point=(params.camera_width / 2.0, params.camera_height / 2.0 - 1.0))
         self._view = self.pb.computeViewMatrix([0, 0, params.camera_z], [0, 0, 0], [0, 1, 0])
         self._proj = self.pb.computeProjectionMatrixFOV(
             params.camera_fov_y_deg, params.camera_width / params.camera_height, 0.5, params.camera_z + 1)

@@ -83,5 +83,6 @@ def test_config_yaml_equals_the_nodes_defaults(node):
         pytest.skip(f"{node} has no parameters file")
     module = importlib.import_module(setup_nodes()[node].split(":")[0])
     declared = {p.name: p.default for p in module.PARAMS}
-    loaded = yaml.safe_load(cfg.read_text())[node]["ros__parameters"]
+    doc = yaml.safe_load(cfg.read_text())
+    loaded = (doc.get(f"/**/{node}") or doc[node])["ros__parameters"]
     assert loaded == declared

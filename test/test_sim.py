@@ -95,9 +95,9 @@ def test_thirty_frames_per_sim_second_of_the_right_size(executor, spin, ros_cont
     assert img.header.frame_id == "field"
     info_stamps = {convert.ns_from_stamp(m.header.stamp) for m in bridge.infos}
     assert set(stamps) <= info_stamps  # camera_info with every frame, same stamp
-    # CameraInfo's P maps the field centre to the image centre.
+    # CameraInfo's P maps the field centre to the renderer's principal point.
     cam = convert.model_from_camera_info(bridge.infos[-1])
-    assert np.allclose(cam.project([[0.0, 0.0, 0.0]])[0], [(480 - 1) / 2, (270 - 1) / 2])
+    assert np.allclose(cam.project([[0.0, 0.0, 0.0]])[0], [480 / 2, 270 / 2 - 1])
     assert sim.stats["lockstep_timeouts"] == 0
 
 

@@ -1,0 +1,136 @@
+"""motion_controller node: one robot's target -> cmd_vel, once per camera frame.
+
+    ros2 run cmsoccer motion_controller --ros-args -r __ns:=/yellow/robot_0 -p robot_id:=0
+
+Subscribes /vision/<team> (its own pose and teammates), /vision/<opponent>
+(obstacles) and its own `target` (nav_msgs/Path: one pose = stationary, several
+= f(t)); publishes `cmd_vel` stamped with the camera frame it answers. The
+control law is cmsoccer_control.motion.control_step.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from geometry_msgs.msg import TwistStamped
+from rclpy.node import Node
+
+from cmsoccer_control.motion import ControlParams, control_step, twist_from_wheels
+from cmsoccer_control.weights import load_weights
+from cmsoccer_msgs_py import convert, topics
+from cmsoccer_msgs_py.field import ROBOT_RADIUS, TEAMS, other_team
+from cmsoccer_msgs_py.params import Param, declare_all
+from cmsoccer_msgs_py.paths import config_file
+from cmsoccer_msgs_py.runner import run
+
+NS = convert.NS
+
+PARAMS = [
+    Param("team", "yellow", "our team", choices=TEAMS),
+    Param("robot_id", 0, "which of our robots this controller drives", 0, 4),
+    Param("v_max", 1.0, "top wheel speed, m/s", 0.05, 5.0),
+    Param("c", 0.10, "clearance c of the theta' rule (paper 3.1), m", 0.0, 1.0),
+    Param("obstacle_clearance", 2.0 * ROBOT_RADIUS + 0.04, "clearance circle radius around obstacles, m",
+          0.0, 1.0),
+    Param("final_align", True, "turn in place to theta* at the point (beyond the paper)"),
+    Param("arrive_radius", 0.01, "position error accepted as arrived, m", 0.001, 0.5),
+    Param("slow_radius", 0.15, "speed ramps down linearly inside this distance, m", 0.0, 2.0),
+    Param("weights_file", "", "YAML with w_d, w_alpha, w_gamma ('' = share/cmsoccer/config/motion_weights.yaml)"),
+    Param("wheel_base", 0.10, "wheel base used to express wheel speeds as cmd_vel, m", 0.02, 0.5),
+    Param("target_timeout", 0.5, "s of sim time without a new target before stopping (0 = never)", 0.0, 60.0),
+    Param("vision_timeout", 0.2, "s without seeing itself before stopping", 0.0, 10.0),
+    Param("horizon", 3.0, "horizon of the t* search, s", 0.1, 10.0),
+]
+DESCRIPTION = "CMUnited-98 motion control for one robot: target (x*, y*, theta*) or f(t) -> cmd_vel"
+
+
+class MotionControllerNode(Node):
+    def __init__(self, **kwargs):
+        super().__init__("motion_controller", **kwargs)
+        p = self.p = declare_all(self, PARAMS)
+        weights = load_weights(p.weights_file or config_file("motion_weights.yaml"))
+        self.params = ControlParams(v_max=p.v_max, c=p.c, obstacle_clearance=p.obstacle_clearance,
+                                    weights=weights, final_align=p.final_align, arrive_radius=p.arrive_radius,
+                                    slow_radius=p.slow_radius, horizon=p.horizon)
+        self.target_msg = None
+        self.target_rx_ns = None
+        self.last_seen_ns = None
+        self.opponents = np.zeros((0, 2))
+        self.stop_reason = None
+        self.last_output = None
+        self.pub = self.create_publisher(TwistStamped, "cmd_vel", topics.STATE_QOS)
+        self.create_subscription(topics.robot_target(p.team, p.robot_id).type, "target", self.on_target,
+                                 topics.STATE_QOS)
+        ours, theirs = topics.vision_team(p.team), topics.vision_team(other_team(p.team))
+        self.create_subscription(theirs.type, theirs.name, self.on_opponents, theirs.qos)
+        self.create_subscription(ours.type, ours.name, self.on_frame, ours.qos)
+        self.get_logger().info(f"robot {p.team} {p.robot_id}: w_d={weights.w_d:g} w_alpha={weights.w_alpha:g} "
+                               f"w_gamma={weights.w_gamma:g}, publishing {self.pub.topic_name}")
+
+    def on_target(self, msg) -> None:
+        self.target_msg = msg
+        self.target_rx_ns = self.get_clock().now().nanoseconds
+
+    def on_opponents(self, msg) -> None:
+        pts = [(p.position.x, p.position.y) for p in msg.poses]
+        self.opponents = np.array([q for q in pts if all(map(math.isfinite, q))]).reshape(-1, 2)
+
+    def on_frame(self, msg) -> None:
+        """One camera frame: compute and publish this robot's command, stamped with the frame."""
+        ns = convert.ns_from_stamp(msg.header.stamp)
+        poses = convert.poses_from_array(msg)
+        if len(poses) <= self.p.robot_id:
+            self._stop(ns, f"/vision/{self.p.team} has {len(poses)} poses, no robot {self.p.robot_id}")
+            return
+        me = poses[self.p.robot_id]
+        if me.valid:
+            self.last_seen_ns = ns
+        elif self.last_seen_ns is None or ns - self.last_seen_ns > self.p.vision_timeout * NS:
+            self._stop(ns, "lost vision of itself")
+            return
+        else:  # briefly unseen: hold the last command (still one cmd_vel per frame)
+            self._publish(ns, *(self.last_output or (0.0, 0.0)))
+            return
+        if self.target_msg is None:
+            self._stop(ns, "no target yet")
+            return
+        now = self.get_clock().now().nanoseconds
+        if self.p.target_timeout > 0 and now - self.target_rx_ns > self.p.target_timeout * NS:
+            self._stop(ns, f"target older than {self.p.target_timeout:g} s")
+            return
+        try:
+            target = convert.target_from_path(self.target_msg, ns, self.params.dt, self.params.horizon)
+        except ValueError as e:
+            self.target_msg = None
+            self.get_logger().error(f"bad target: {e}; stopping")
+            self._stop(ns, "bad target")
+            return
+        mates = [(q.x, q.y) for i, q in enumerate(poses) if i != self.p.robot_id and q.valid]
+        obstacles = np.vstack([np.array(mates).reshape(-1, 2), self.opponents])
+        out = control_step(me.as_tuple(), target, obstacles, self.params)
+        if self.stop_reason is not None:
+            self.get_logger().info(f"moving again ({out.reason})")
+            self.stop_reason = None
+        self.last_output = (out.v_l, out.v_r)
+        self._publish(ns, out.v_l, out.v_r)
+
+    def _publish(self, ns: int, v_l: float, v_r: float) -> None:
+        v, w = twist_from_wheels(v_l, v_r, self.p.wheel_base)
+        msg = TwistStamped(header=convert.header(ns, "base_link"))
+        msg.twist.linear.x, msg.twist.angular.z = float(v), float(w)
+        self.pub.publish(msg)
+
+    def _stop(self, ns: int, why: str) -> None:
+        if why != self.stop_reason:
+            self.get_logger().warning(f"stopping robot {self.p.robot_id}: {why}")
+            self.stop_reason = why
+        self.last_output = None
+        self._publish(ns, 0.0, 0.0)
+
+
+def main(args=None):
+    return run(MotionControllerNode, "motion_controller", DESCRIPTION, PARAMS, args)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

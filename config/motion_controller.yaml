@@ -1,0 +1,31 @@
+# Parameters of the motion_controller node: ros2 run cmsoccer motion_controller --ros-args --params-file config/motion_controller.yaml
+# Every value equals the node's built-in default (test/test_package.py checks it); copy and edit.
+# The key /**/<node> matches the node in any namespace (e.g. /yellow/robot_0/motion_controller).
+/**/motion_controller:
+  ros__parameters:
+    # our team (yellow|blue)
+    team: "yellow"
+    # which of our robots this controller drives [0, 4]
+    robot_id: 0
+    # top wheel speed, m/s [0.05, 5.0]
+    v_max: 1.0
+    # clearance c of the theta' rule (paper 3.1), m [0.0, 1.0]
+    c: 0.1
+    # clearance circle radius around obstacles, m [0.0, 1.0]
+    obstacle_clearance: 0.16
+    # turn in place to theta* at the point (beyond the paper)
+    final_align: true
+    # position error accepted as arrived, m [0.001, 0.5]
+    arrive_radius: 0.01
+    # speed ramps down linearly inside this distance, m [0.0, 2.0]
+    slow_radius: 0.15
+    # YAML with w_d, w_alpha, w_gamma ('' = share/cmsoccer/config/motion_weights.yaml)
+    weights_file: ""
+    # wheel base used to express wheel speeds as cmd_vel, m [0.02, 0.5]
+    wheel_base: 0.1
+    # s of sim time without a new target before stopping (0 = never) [0.0, 60.0]
+    target_timeout: 0.5
+    # s without seeing itself before stopping [0.0, 10.0]
+    vision_timeout: 0.2
+    # horizon of the t* search, s [0.1, 10.0]
+    horizon: 3.0

@@ -1,0 +1,139 @@
+"""motion_controller node in an in-process executor."""
+from __future__ import annotations
+
+import math
+
+import rclpy
+from geometry_msgs.msg import PoseArray, TwistStamped
+from nav_msgs.msg import Path
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rosgraph_msgs.msg import Clock
+
+from cmsoccer_control.motion_controller_node import MotionControllerNode
+from cmsoccer_msgs_py import convert, topics
+from cmsoccer_msgs_py.paths import share_dir
+from cmsoccer_msgs_py.types import Pose2D
+
+NS = convert.NS
+ROBOT = "/yellow/robot_2"
+
+
+class World(Node):
+    """Plays vision and the team: publishes frames, a target, and collects cmd_vel."""
+
+    def __init__(self, ctx):
+        super().__init__("fake_world", context=ctx)
+        self.clock = self.create_publisher(Clock, "/clock", topics.CLOCK_QOS)
+        self.ours = self.create_publisher(PoseArray, "/vision/yellow", topics.STATE_QOS)
+        self.theirs = self.create_publisher(PoseArray, "/vision/blue", topics.STATE_QOS)
+        self.target = self.create_publisher(Path, f"{ROBOT}/target", topics.STATE_QOS)
+        self.cmds = []
+        self.create_subscription(TwistStamped, f"{ROBOT}/cmd_vel", self.cmds.append, topics.STATE_QOS)
+
+    def frame(self, k, me=Pose2D(0.0, 0.0, 0.0)):
+        ns = k * NS // 30
+        self.clock.publish(Clock(clock=convert.stamp_from_ns(ns)))
+        poses = [Pose2D(-1.0 + 0.1 * i, 0.5, 0.0) for i in range(5)]
+        poses[2] = me
+        self.theirs.publish(convert.pose_array(ns, [Pose2D(1.0, -0.5, 0.0)]))
+        self.ours.publish(convert.pose_array(ns, poses))
+        return ns
+
+
+def controller(ctx, **params):
+    overrides = [Parameter("robot_id", value=2), Parameter("use_sim_time", value=True)]
+    overrides += [Parameter(k, value=v) for k, v in params.items()]
+    return MotionControllerNode(context=ctx, namespace=ROBOT, parameter_overrides=overrides)
+
+
+def start(executor, spin, ctx, **params):
+    node, world = controller(ctx, **params), World(ctx)
+    executor.add_node(node)
+    executor.add_node(world)
+    assert spin(lambda: world.count_subscribers(f"{ROBOT}/target") >= 1 and
+                world.count_subscribers("/vision/yellow") >= 1 and world.count_publishers(f"{ROBOT}/cmd_vel") >= 1)
+    return node, world
+
+
+def test_target_makes_cmd_vel_with_the_frame_stamp(executor, spin, ros_context):
+    node, world = start(executor, spin, ros_context)
+    world.frame(1)
+    assert spin(lambda: len(world.cmds) >= 1)
+    assert world.cmds[-1].twist.linear.x == 0.0   # no target yet: stop
+    world.target.publish(convert.path_from_poses(0, [(0.5, 0.0, 0.0)]))
+    spin(lambda: node.target_msg is not None)
+    for k in range(2, 6):
+        ns = world.frame(k)
+        assert spin(lambda: convert.ns_from_stamp(world.cmds[-1].header.stamp) == ns)
+    cmd = world.cmds[-1]
+    assert cmd.twist.linear.x > 0.5 and abs(cmd.twist.angular.z) < 1e-6  # straight ahead at the point
+
+
+def test_nan_target_stops_the_robot_and_node_lives(executor, spin, ros_context):
+    node, world = start(executor, spin, ros_context)
+    world.target.publish(convert.path_from_poses(0, [(0.5, 0.3, 0.0)]))
+    spin(lambda: node.target_msg is not None)
+    ns = world.frame(1)
+    assert spin(lambda: world.cmds and convert.ns_from_stamp(world.cmds[-1].header.stamp) == ns)
+    assert world.cmds[-1].twist.linear.x != 0.0
+    world.target.publish(convert.path_from_poses(0, [(float("nan"), 0.3, 0.0)]))
+    assert spin(lambda: node.target_msg is not None and math.isnan(node.target_msg.poses[0].pose.position.x))
+    ns = world.frame(2)
+    assert spin(lambda: convert.ns_from_stamp(world.cmds[-1].header.stamp) == ns)
+    assert world.cmds[-1].twist.linear.x == 0.0 and world.cmds[-1].twist.angular.z == 0.0
+    assert node.stop_reason == "bad target"
+    # A good target again: it moves.
+    world.target.publish(convert.path_from_poses(ns, [(0.5, 0.3, 0.0)]))
+    spin(lambda: node.target_msg is not None and not math.isnan(node.target_msg.poses[0].pose.position.x))
+    ns = world.frame(3)
+    assert spin(lambda: convert.ns_from_stamp(world.cmds[-1].header.stamp) == ns)
+    assert world.cmds[-1].twist.linear.x != 0.0
+
+
+def test_stale_target_and_lost_vision_stop(executor, spin, ros_context):
+    node, world = start(executor, spin, ros_context, target_timeout=0.2, vision_timeout=0.1)
+    world.frame(0)
+    world.target.publish(convert.path_from_poses(0, [(0.5, 0.3, 0.0)]))
+    spin(lambda: node.target_msg is not None)
+    ns = world.frame(1)
+    assert spin(lambda: world.cmds and convert.ns_from_stamp(world.cmds[-1].header.stamp) == ns)
+    assert world.cmds[-1].twist.linear.x != 0.0
+    for k in range(2, 12):  # 0.37 s with no new target
+        ns = world.frame(k)
+        spin(lambda: convert.ns_from_stamp(world.cmds[-1].header.stamp) == ns)
+    assert node.stop_reason.startswith("target older")
+    assert world.cmds[-1].twist.linear.x == 0.0
+    world.target.publish(convert.path_from_poses(ns, [(0.5, 0.3, 0.0)]))
+    spin(lambda: node.target_rx_ns is not None and node.target_rx_ns >= ns)
+    nan = Pose2D(float("nan"), float("nan"), float("nan"))
+    for k in range(12, 18):
+        ns = world.frame(k, me=nan)
+        spin(lambda: convert.ns_from_stamp(world.cmds[-1].header.stamp) == ns)
+    assert node.stop_reason == "lost vision of itself"
+
+
+def test_moving_target_is_intercepted(executor, spin, ros_context):
+    node, world = start(executor, spin, ros_context)
+    ns = world.frame(1)
+    # A ball rolling towards -y past x = 0.6: f(t) over 2 s.
+    stamps = [ns + k * NS // 30 for k in range(60)]
+    poses = [(0.6, 0.8 - 0.5 * k / 30, 0.0) for k in range(60)]
+    world.target.publish(convert.path_from_poses(ns, poses, stamps))
+    spin(lambda: node.target_msg is not None)
+    ns = world.frame(2)
+    assert spin(lambda: world.cmds and convert.ns_from_stamp(world.cmds[-1].header.stamp) == ns)
+    assert world.cmds[-1].twist.linear.x != 0.0
+
+
+def test_params_file_loads_for_a_namespaced_controller():
+    ctx = rclpy.Context()
+    cfg = share_dir() / "config" / "motion_controller.yaml"
+    rclpy.init(context=ctx, args=["--ros-args", "--params-file", str(cfg), "-p", "v_max:=0.7"])
+    try:
+        node = MotionControllerNode(context=ctx, namespace=ROBOT)
+        assert node.p.v_max == 0.7 and node.p.c == 0.10
+        node.destroy_node()
+    finally:
+        rclpy.try_shutdown(context=ctx)
