@@ -8,6 +8,7 @@ PACKAGE = "cmsoccer"
 # One console script per node: `ros2 run cmsoccer <name>`.
 NODES = {
     "sim": "cmsoccer_sim.sim_node:main",
+    "vision_tracker": "cmsoccer_control.vision_tracker_node:main",
     "ball_filter": "cmsoccer_control.ball_filter_node:main",
     "motion_controller": "cmsoccer_control.motion_controller_node:main",
 }

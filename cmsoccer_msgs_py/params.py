@@ -31,8 +31,19 @@ _TYPES = {bool: ParameterType.PARAMETER_BOOL, int: ParameterType.PARAMETER_INTEG
           float: ParameterType.PARAMETER_DOUBLE, str: ParameterType.PARAMETER_STRING}
 
 
+def _type_of(value) -> int:
+    if isinstance(value, (list, tuple)):
+        kinds = {type(v) for v in value}
+        if kinds <= {int}:
+            return ParameterType.PARAMETER_INTEGER_ARRAY
+        if kinds <= {int, float}:
+            return ParameterType.PARAMETER_DOUBLE_ARRAY
+        raise TypeError(f"unsupported list parameter {value!r}")
+    return _TYPES[type(value)]
+
+
 def descriptor(p: Param) -> ParameterDescriptor:
-    d = ParameterDescriptor(name=p.name, type=_TYPES[type(p.default)], read_only=p.read_only)
+    d = ParameterDescriptor(name=p.name, type=_type_of(p.default), read_only=p.read_only)
     d.description = p.description
     if p.choices:
         d.additional_constraints = "one of: " + ", ".join(p.choices)
@@ -53,7 +64,10 @@ def declare_all(node, params: list[Param]) -> SimpleNamespace:
         given = overrides.get(p.name)
         if isinstance(p.default, float) and given is not None and given.type_ == Parameter.Type.INTEGER:
             overrides[p.name] = Parameter(p.name, value=float(given.value))
-        value = node.declare_parameter(p.name, p.default, descriptor(p)).value
+        default = list(p.default) if isinstance(p.default, tuple) else p.default
+        value = node.declare_parameter(p.name, default, descriptor(p)).value
+        if isinstance(p.default, (list, tuple)):
+            value = type(p.default)(value)
         if p.choices and value not in p.choices:
             raise ValueError(f"parameter {p.name}={value!r}: must be one of {p.choices}")
         out[p.name] = value

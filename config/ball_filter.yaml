@@ -1,38 +1,35 @@
-# Parameters of the ball filter node (`--ros-args --params-file config/ball_filter.yaml`).
-# Every value equals BallFilterParams' default in cmsoccer_control/ball_filter.py
-# (test/test_ball_filter.py checks it); BallFilterParams.from_dict takes this
-# ros__parameters dict as it is (use_sim_time is ignored). Copy and edit.
-ball_filter:
+# Parameters of the ball_filter node: ros2 run cmsoccer ball_filter --ros-args --params-file config/ball_filter.yaml
+# Every value equals the node's built-in default (test/test_package.py checks it); copy and edit.
+# The key /**/<node> matches the node in any namespace (e.g. /yellow/robot_0/motion_controller).
+/**/ball_filter:
   ros__parameters:
-    # our team: its /vision/<team> message marks every camera frame (a frame
-    # without /vision/ball is a missed detection)
+    # our team (its /vision/<team> marks every camera frame) (yellow|blue)
     team: "yellow"
-    # white-noise acceleration spectral density q of the constant-velocity model, m^2/s^3
+    # white-noise acceleration spectral density q, m^2/s^3 [0.0, 100.0]
     accel_noise_psd: 0.005
-    # std of one tracker detection per axis, m
+    # std of one detection per axis, m [1e-05, 1.0]
     measurement_noise_std: 0.002
-    # velocity std of a new track (velocity starts at 0), m/s
+    # velocity std of a new track, m/s [0.001, 100.0]
     init_velocity_std: 1.0
-    # gate: squared Mahalanobis distance above which a detection is not fused
-    # (11.83 = chi-square 2 dof, 99.73 %: the 3-sigma equivalent)
+    # squared Mahalanobis distance above which a detection is not fused [0.1, 1000.0]
     gate_chi2: 11.83
-    # kick reset: this many consecutive gated detections on one straight line ...
+    # consecutive gated detections on a line that reset the track (a kick) [2, 30]
     kick_frames: 3
-    # ... with an RMS line-fit residual of at most this, m ...
+    # RMS residual of that line fit, m [1e-05, 1.0]
     kick_residual_tol: 0.006
-    # ... and a speed of at most this, m/s
+    # fastest plausible kick, m/s [0.1, 100.0]
     kick_max_speed: 8.0
-    # seconds without a fused detection before the track is lost
+    # s without a fused detection before the track is lost [0.01, 60.0]
     max_coast_time: 0.5
-    # rolling deceleration of the ball, m/s^2 (sim: ball_rolling_decel)
+    # ball rolling deceleration used in prediction, m/s^2 [0.0, 10.0]
     rolling_decel: 0.4
-    # effective wall restitution (sim declares 0.6 for ball and wall; Bullet
-    # multiplies them: measured bounces gave 0.2-0.38)
+    # effective wall restitution [0.0, 1.0]
     wall_restitution: 0.36
-    # std of that restitution (velocity variance added at a bounce)
+    # uncertainty of the restitution [0.0, 1.0]
     restitution_std: 0.1
-    # walls in the filter's prediction step (false: friction only)
+    # wall bounces in the filter's prediction step
     model_walls: true
-    # default horizon and step of the predicted trajectory, s
+    # horizon of /ball/prediction, s [0.01, 30.0]
     prediction_horizon: 2.0
+    # step of /ball/prediction, s [0.001, 1.0]
     prediction_step: 0.03333333333333333

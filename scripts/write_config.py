@@ -32,7 +32,12 @@ def render(node: str, params) -> str:
            f"/**/{node}:", "  ros__parameters:"]
     for p in params:
         v = p.default
-        text = ("true" if v else "false") if isinstance(v, bool) else json.dumps(v) if isinstance(v, str) else repr(v)
+        if isinstance(v, bool):
+            text = "true" if v else "false"
+        elif isinstance(v, (str, list, tuple)):
+            text = json.dumps(list(v) if isinstance(v, tuple) else v)
+        else:
+            text = repr(v)
         rng = f" [{p.min}, {p.max}]" if p.min is not None else (f" ({'|'.join(p.choices)})" if p.choices else "")
         out += [f"    # {p.description}{rng}", f"    {p.name}: {text}"]
     return "\n".join(out) + "\n"

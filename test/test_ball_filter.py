@@ -470,7 +470,7 @@ def test_before_the_first_measurement_and_statuses():
 def test_config_yaml_equals_the_defaults():
     with CONFIG.open() as fh:
         doc = yaml.safe_load(fh)
-    ros = dict(doc["ball_filter"]["ros__parameters"])
+    ros = dict(doc["/**/ball_filter"]["ros__parameters"])
     ros.pop("use_sim_time", None)
     assert ros.pop("team") == "yellow"   # the node's own parameter, not the filter's
     defaults = BallFilterParams()

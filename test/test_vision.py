@@ -109,8 +109,8 @@ def rms(a):
 # --- parameters ---------------------------------------------------------------------------------
 
 def test_config_yaml_equals_defaults():
-    doc = yaml.safe_load((ROOT / "config" / "vision.yaml").read_text())
-    ros = dict(doc["vision_tracker"]["ros__parameters"])
+    doc = yaml.safe_load((ROOT / "config" / "vision_tracker.yaml").read_text())
+    ros = dict(doc["/**/vision_tracker"]["ros__parameters"])
     assert ros.pop("team") in ("yellow", "blue")
     ros.pop("use_sim_time", None)
     assert VisionParams.from_dict(ros) == VisionParams()
