@@ -11,6 +11,7 @@ NODES = {
     "vision_tracker": "cmsoccer_control.vision_tracker_node:main",
     "ball_filter": "cmsoccer_control.ball_filter_node:main",
     "motion_controller": "cmsoccer_control.motion_controller_node:main",
+    "radio_bridge": "cmsoccer_control.radio_bridge_node:main",
 }
 
 setup(

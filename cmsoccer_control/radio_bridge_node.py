@@ -1,0 +1,137 @@
+"""radio_bridge node: the five cmd_vel -> one radio packet per answered camera frame, at most 20 per second.
+
+Subscribes /<team>/robot_<i>/cmd_vel (stamped with the camera frame they
+answer) and /vision/<team> (the frame tick); publishes /radio/tx. A frame is
+answered when every live controller has sent its command for it, or after
+frame_deadline of wall time. The rate limiter passes two frames of three at
+30 Hz; a skipped frame gets an ACK_ONLY packet so that lockstep knows it was
+seen. Watchdog: a robot whose newest cmd_vel is older than `watchdog` - 1/rate
+gets a stop in the next packet, so the stop leaves within `watchdog` of its
+last command; with no frames at all, a timer sends it.
+"""
+from __future__ import annotations
+
+import collections
+import time
+
+from geometry_msgs.msg import TwistStamped
+from rclpy.clock import Clock, ClockType
+from rclpy.node import Node
+from std_msgs.msg import UInt8MultiArray
+
+from cmsoccer_control.radio_link import (FrameCollector, Latest, RateLimiter, live_robots, packet_commands,
+                                         sanitize_wheels, wheels_from_twist)
+from cmsoccer_msgs_py import convert, radio, topics
+from cmsoccer_msgs_py.field import ROBOTS_PER_TEAM, TEAMS
+from cmsoccer_msgs_py.params import Param, declare_all
+from cmsoccer_msgs_py.runner import run
+
+NS = convert.NS
+
+PARAMS = [
+    Param("team", "yellow", "our team", choices=TEAMS),
+    Param("wheel_base", 0.10, "wheel base to turn cmd_vel into wheel speeds, m", 0.02, 0.5),
+    Param("max_wheel_speed", 1.0, "wheel speeds are scaled down to this, m/s", 0.05, 5.0),
+    Param("rate", 20.0, "radio packets per second at most (each carries all five robots)", 1.0, 100.0),
+    Param("watchdog", 0.1, "a robot without a new cmd_vel is stopped by a packet within this many s of sim time",
+          0.06, 5.0),
+    Param("frame_deadline", 0.03, "wall s a frame waits for all live controllers before it is sent", 0.001, 1.0),
+]
+DESCRIPTION = "five cmd_vel -> one binary radio packet per camera frame, 20 per second, with a watchdog"
+
+
+class RadioBridgeNode(Node):
+    def __init__(self, **kwargs):
+        super().__init__("radio_bridge", **kwargs)
+        p = self.p = declare_all(self, PARAMS)
+        # Stale once older than watchdog - 1/rate: the next packet allowed by the
+        # rate limit then still leaves within `watchdog` of the last command.
+        self.watchdog_ns = max(0, round((p.watchdog - 1.0 / p.rate) * NS))
+        self.latest: dict[int, Latest] = {}
+        self.frames = FrameCollector()
+        self.limiter = RateLimiter(p.rate)
+        self.seq = 0
+        self.last_finished_ns = -1
+        self.sent: dict[int, tuple[float, float]] = {}
+        self.stats = collections.Counter()
+        self.packets: list[radio.RadioPacket] = []  # the last few, for tests and diagnostics
+        self.pub = self.create_publisher(UInt8MultiArray, topics.RADIO_TX.name, topics.RADIO_TX.qos)
+        for i in range(ROBOTS_PER_TEAM):
+            t = topics.robot_cmd_vel(p.team, i)
+            self.create_subscription(TwistStamped, t.name, lambda m, i=i: self.on_cmd(i, m), t.qos)
+        tick = topics.vision_team(p.team)
+        self.create_subscription(tick.type, tick.name, self.on_tick, tick.qos)
+        self.wall = Clock(clock_type=ClockType.STEADY_TIME)
+        self.create_timer(0.005, self.on_deadline_timer, clock=self.wall)
+        self.create_timer(p.watchdog / 2.0, self.on_watchdog_timer)  # sim time
+
+    # --- frames ---------------------------------------------------------------------------------
+    def on_cmd(self, robot_id: int, msg: TwistStamped) -> None:
+        ns = convert.ns_from_stamp(msg.header.stamp)
+        v_l, v_r = wheels_from_twist(msg.twist.linear.x, msg.twist.angular.z, self.p.wheel_base)
+        v_l, v_r, problem = sanitize_wheels(v_l, v_r, self.p.max_wheel_speed)
+        if problem:
+            self.stats["sanitized"] += 1
+            self.get_logger().error(f"robot {robot_id}: {problem}", throttle_duration_sec=2.0)
+        prev = self.latest.get(robot_id)
+        if prev is not None and ns < prev.stamp_ns:
+            self.stats["out_of_order"] += 1
+            return
+        self.latest[robot_id] = Latest(ns, v_l, v_r)
+        if ns <= self.last_finished_ns:  # its frame was already answered: used from the next one
+            self.stats["late"] += 1
+            return
+        self.frames.touch(ns, live_robots(self.latest, ns, self.watchdog_ns), time.monotonic())
+        if self.frames.answer(ns, robot_id):
+            self.finish(ns)
+
+    def on_tick(self, msg) -> None:
+        ns = convert.ns_from_stamp(msg.header.stamp)
+        if ns <= self.last_finished_ns:
+            return
+        expected = live_robots(self.latest, ns, self.watchdog_ns)
+        self.frames.touch(ns, expected, time.monotonic())
+        if not self.frames.open.get(ns, {None}):  # nobody live (or all answered already): send now
+            self.finish(ns)
+
+    def on_deadline_timer(self) -> None:
+        for ns in self.frames.overdue(time.monotonic(), self.p.frame_deadline):
+            if ns in self.frames.open:
+                self.stats["deadline_flushes"] += 1
+                self.finish(ns)
+
+    def finish(self, ns: int) -> None:
+        self.last_finished_ns = max(self.last_finished_ns, ns)
+        closed = self.frames.close(ns)
+        self.stats["superseded"] += len(closed) - 1 if closed else 0
+        if self.limiter.allow(ns / NS):
+            self.send(ns, packet_commands(self.latest, ns, self.watchdog_ns, range(ROBOTS_PER_TEAM)))
+        else:
+            self.send(ns, (), ack_only=True)
+
+    # --- watchdog without frames ----------------------------------------------------------------
+    def on_watchdog_timer(self) -> None:
+        now = self.get_clock().now().nanoseconds
+        live = live_robots(self.latest, now, self.watchdog_ns)
+        moving = [i for i, v in self.sent.items() if i not in live and v != (0.0, 0.0)]
+        if moving and self.limiter.allow(now / NS):
+            self.stats["watchdog_stops"] += 1
+            self.get_logger().warning(f"watchdog: no cmd_vel for robots {moving} for {self.p.watchdog:g} s: stop")
+            self.send(now, packet_commands(self.latest, now, self.watchdog_ns, range(ROBOTS_PER_TEAM)))
+
+    def send(self, ns: int, commands, ack_only: bool = False) -> None:
+        pkt = radio.RadioPacket(self.p.team, self.seq, ns, tuple(commands), ack_only)
+        self.seq = (self.seq + 1) & 0xFFFF
+        self.pub.publish(UInt8MultiArray(data=radio.encode(pkt)))
+        self.stats["acks" if ack_only else "packets"] += 1
+        for c in pkt.commands:
+            self.sent[c.robot_id] = (c.v_left, c.v_right)
+        self.packets = (self.packets + [pkt])[-100:]
+
+
+def main(args=None):
+    return run(RadioBridgeNode, "radio_bridge", DESCRIPTION, PARAMS, args)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
