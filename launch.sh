@@ -55,9 +55,18 @@ start() { # start NAME MODULE ARGS...: one node, one process, one log
   echo "launch.sh: started $name (pid ${PIDS[$name]}, log $RUN/$name.log)"
 }
 
-# The graph. Later issues add their nodes here.
+# The graph: one process per node, every node but the sim on sim time.
+ST=(-p use_sim_time:=true)
 start sim cmsoccer_sim.sim_node --params-file config/sim.yaml \
   -p duration:="$DURATION" -p seed:="$SEED" -p clock:="$CLOCK" -p opponent:="$OPPONENT"
+start vision_tracker cmsoccer_control.vision_tracker_node --params-file config/vision_tracker.yaml "${ST[@]}"
+start ball_filter cmsoccer_control.ball_filter_node --params-file config/ball_filter.yaml "${ST[@]}"
+for i in 0 1 2 3 4; do
+  start "motion_controller_$i" cmsoccer_control.motion_controller_node --params-file config/motion_controller.yaml \
+    "${ST[@]}" -r __ns:=/yellow/robot_$i -p robot_id:=$i
+done
+start team cmsoccer_control.team_node --params-file config/team.yaml "${ST[@]}"
+start radio_bridge cmsoccer_control.radio_bridge_node --params-file config/radio_bridge.yaml "${ST[@]}"
 
 STOPPING=0
 stop_all() {

@@ -12,6 +12,7 @@ NODES = {
     "ball_filter": "cmsoccer_control.ball_filter_node:main",
     "motion_controller": "cmsoccer_control.motion_controller_node:main",
     "radio_bridge": "cmsoccer_control.radio_bridge_node:main",
+    "team": "cmsoccer_control.team_node:main",
 }
 
 setup(

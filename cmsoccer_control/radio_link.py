@@ -27,7 +27,7 @@ def sanitize_wheels(v_l: float, v_r: float, limit: float) -> tuple[float, float,
     if not (math.isfinite(v_l) and math.isfinite(v_r)):
         return 0.0, 0.0, f"non-finite wheel speeds ({v_l}, {v_r}): stop"
     peak = max(abs(v_l), abs(v_r))
-    if peak > limit:
+    if peak > limit + 1e-9:
         k = limit / peak
         return v_l * k, v_r * k, f"wheel speeds ({v_l:.3f}, {v_r:.3f}) beyond {limit:g} m/s: scaled by {k:.3f}"
     return v_l, v_r, None

@@ -1,0 +1,186 @@
+"""team node: the paper's decision-theoretic action selection, every camera frame.
+
+Inputs: /vision/<team> (the frame tick and our poses), /vision/<opponent>,
+/ball/state and /ball/prediction. Each frame it builds the n^2 candidates
+(each attacker shoots, or passes to another who then shoots) with T_hat from
+the motion controller's own functions, selects (with hysteresis against
+flapping), and publishes every robot's target and /team/decision.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from diagnostic_msgs.msg import DiagnosticArray
+from nav_msgs.msg import Path
+from rclpy.node import Node
+
+from cmsoccer_control import roles
+from cmsoccer_control.motion import intercept, time_estimate
+from cmsoccer_control.team_play import (HysteresisSelector, ProbabilityParams, action_values,
+                                        enumerate_candidates, pass_direction)
+from cmsoccer_control.weights import load_weights
+from cmsoccer_msgs_py import convert, topics
+from cmsoccer_msgs_py.field import ROBOTS_PER_TEAM, TEAMS, goal_attacked_by, other_team
+from cmsoccer_msgs_py.params import Param, dataclass_params, declare_all
+from cmsoccer_msgs_py.paths import config_file
+from cmsoccer_msgs_py.runner import run
+
+NS = convert.NS
+DT = 1.0 / 30.0
+
+PROB_DOCS = {
+    "shoot_max": ("Pr_shoot with a wide-open goal close by", 0.0, 1.0),
+    "shoot_width_ref": ("open goal angle (rad) at which Pr_shoot reaches 63 % of shoot_max", 1e-3, 3.2),
+    "shoot_dist_free": ("distance to goal (m) below which distance does not lower Pr_shoot", 0.0, 5.0),
+    "shoot_dist_scale": ("decay length (m) of Pr_shoot with distance beyond shoot_dist_free", 1e-3, 50.0),
+    "pass_max": ("Pr_pass of a short, clear, quickly received pass", 0.0, 1.0),
+    "pass_block": ("how much an opponent on the pass line lowers Pr_pass", 0.0, 1.0),
+    "pass_lane_width": ("width scale (m) of an opponent's influence beside the pass line", 1e-3, 5.0),
+    "pass_dist_free": ("pass length (m) below which length does not lower Pr_pass", 0.0, 5.0),
+    "pass_dist_scale": ("decay length (m) of Pr_pass with pass length", 1e-3, 50.0),
+    "pass_time_scale": ("decay time (s) of Pr_pass with the receiver's time to its spot", 1e-3, 60.0),
+    "opponent_radius": ("radius of an opponent when it blocks a shot or pass, m", 0.0, 0.5),
+}
+PARAMS = [
+    Param("team", "yellow", "our team", choices=TEAMS),
+    Param("goalie_id", 0, "our robot that keeps goal (not an attacker)", 0, 4),
+    Param("hysteresis", 0.10, "switch the selected action only if another is this much better", 0.0, 10.0),
+    Param("pass_lead", 0.05, "a pass aims this far in front of the receiver, m", 0.0, 1.0),
+    Param("weights_file", "", "T_hat weights YAML ('' = share/cmsoccer/config/motion_weights.yaml)"),
+    Param("ball_timeout", 0.5, "s without /ball/state before the team falls back to formation", 0.05, 60.0),
+    Param("horizon", 2.0, "horizon of the intercept search over the ball's prediction, s", 0.1, 10.0),
+] + dataclass_params(ProbabilityParams(), PROB_DOCS)
+DESCRIPTION = "decision-theoretic action selection (Value = Pr / T_hat) and role targets for five robots"
+
+
+class TeamNode(Node):
+    def __init__(self, **kwargs):
+        super().__init__("team", **kwargs)
+        p = self.p = declare_all(self, PARAMS)
+        self.team, self.opp = p.team, other_team(p.team)
+        self.goal = goal_attacked_by(self.team)
+        self.prob = ProbabilityParams.from_dict({k: getattr(p, k) for k in PROB_DOCS})
+        self.weights = load_weights(p.weights_file or config_file("motion_weights.yaml"))
+        self.selector = HysteresisSelector(p.hysteresis)
+        self.ball = None           # (ns, x, y, vx, vy)
+        self.prediction = None     # (ns, (N, 2) positions at t = (k+1) DT)
+        self.opponents = np.zeros((0, 2))
+        self.first_ns = None
+        self.decisions = 0
+        self.pub_target = {i: self.create_publisher(Path, topics.robot_target(self.team, i).name, topics.STATE_QOS)
+                           for i in range(ROBOTS_PER_TEAM)}
+        self.pub_decision = self.create_publisher(DiagnosticArray, topics.TEAM_DECISION.name,
+                                                  topics.TEAM_DECISION.qos)
+        self.create_subscription(topics.BALL_STATE.type, topics.BALL_STATE.name, self.on_ball, topics.BALL_STATE.qos)
+        self.create_subscription(topics.BALL_PREDICTION.type, topics.BALL_PREDICTION.name, self.on_prediction,
+                                 topics.BALL_PREDICTION.qos)
+        theirs, ours = topics.vision_team(self.opp), topics.vision_team(self.team)
+        self.create_subscription(theirs.type, theirs.name, self.on_opponents, theirs.qos)
+        self.create_subscription(ours.type, ours.name, self.on_frame, ours.qos)
+
+    # --- inputs ---------------------------------------------------------------------------------
+    def on_ball(self, msg) -> None:
+        try:
+            b = convert.ball_from_odometry(msg)
+        except ValueError as e:
+            self.get_logger().error(f"/ball/state rejected: {e}", throttle_duration_sec=2.0)
+            return
+        self.ball = (convert.ns_from_stamp(msg.header.stamp), b.x, b.y, b.vx, b.vy)
+
+    def on_prediction(self, msg) -> None:
+        pts = np.array([(p.pose.position.x, p.pose.position.y) for p in msg.poses], dtype=float).reshape(-1, 2)
+        if len(pts) and np.all(np.isfinite(pts)):
+            self.prediction = (convert.ns_from_stamp(msg.header.stamp), pts)
+
+    def on_opponents(self, msg) -> None:
+        pts = [(p.position.x, p.position.y) for p in msg.poses]
+        self.opponents = np.array([q for q in pts if all(map(math.isfinite, q))], dtype=float).reshape(-1, 2)
+
+    # --- one frame ------------------------------------------------------------------------------
+    def ball_path(self, ns: int) -> np.ndarray | None:
+        """The ball's future positions on t = k DT, k = 0..K, from the newest prediction."""
+        if self.ball is None or ns - self.ball[0] > self.p.ball_timeout * NS:
+            return None
+        _, bx, by, _, _ = self.ball
+        K = round(self.p.horizon / DT)
+        if self.prediction is None or self.prediction[0] != self.ball[0]:
+            return np.tile([bx, by], (K + 1, 1))
+        pts = np.vstack([[bx, by], self.prediction[1]])
+        if len(pts) < K + 1:
+            pts = np.vstack([pts, np.tile(pts[-1], (K + 1 - len(pts), 1))])
+        return pts[: K + 1]
+
+    def on_frame(self, msg) -> None:
+        ns = convert.ns_from_stamp(msg.header.stamp)
+        self.first_ns = ns if self.first_ns is None else self.first_ns
+        poses = {i: q.as_tuple() for i, q in enumerate(convert.poses_from_array(msg)) if q.valid}
+        path = self.ball_path(ns)
+        if path is None:
+            for i in poses:
+                self.publish_target(i, ns, roles.goalie_target((0, 0), self.team) if i == self.p.goalie_id
+                                    else roles.defender_target((0.0, 0.0), self.team, 0.2 + 0.15 * i))
+            return
+        ball = (float(path[0, 0]), float(path[0, 1]))
+        attackers = {i: q for i, q in poses.items() if i != self.p.goalie_id}
+
+        def t_hat(robot_id, point, theta):
+            pose = poses[robot_id]
+            if point is ball or (point[0] == ball[0] and point[1] == ball[1]):
+                f = np.column_stack([path, np.full(len(path), theta)])
+                res = intercept(pose, f, self.weights, DT, self.p.horizon)
+                return res.t_star if res.found else max(res.t_hat, self.p.horizon)
+            return time_estimate(pose, (point[0], point[1], theta), self.weights)
+
+        cands = enumerate_candidates(attackers, ball, self.goal, self.opponents, t_hat, self.prob,
+                                     lead=self.p.pass_lead) if attackers else []
+        chosen = self.selector.select(cands) if cands else None
+        active = receiver = None
+        if chosen is not None:
+            c = cands[chosen]
+            active, receiver = c.attacker, c.receiver
+            stamps = [ns + k * NS // 30 for k in range(len(path))]
+            f = [(x, y, c.theta_star) for x, y in path]
+            self.pub_target[active].publish(convert.path_from_poses(ns, f, stamps))
+        for i, role in roles.assign_roles(poses, active, receiver, self.p.goalie_id).items():
+            if role == roles.GOALIE:
+                self.publish_target(i, ns, roles.goalie_target(ball, self.team))
+            elif role == roles.RECEIVER:
+                th = pass_direction(ball, poses[i][:2], self.p.pass_lead, goal=self.goal)
+                lead = (poses[i][0] + self.p.pass_lead * math.cos(th), poses[i][1] + self.p.pass_lead * math.sin(th))
+                self.publish_target(i, ns, roles.receiver_target(poses[i][:2], lead, self.team))
+            elif role == roles.DEFENDER:
+                self.publish_target(i, ns, roles.defender_target(ball, self.team))
+            elif role == roles.SUPPORT:
+                self.publish_target(i, ns, roles.support_target(ball, self.team, k=i % 2))
+        self.publish_decision(msg.header, cands, chosen, ns)
+
+    def publish_target(self, robot_id: int, ns: int, target) -> None:
+        self.pub_target[robot_id].publish(convert.path_from_poses(ns, [target]))
+
+    def publish_decision(self, header, cands, chosen, ns) -> None:
+        values = action_values(cands)
+        arr = DiagnosticArray(header=header)
+        for k, (c, v) in enumerate(zip(cands, values)):
+            name = f"{c.attacker} shoot" if c.action == "shoot" else f"{c.attacker} pass to {c.receiver}"
+            arr.status.append(convert.diagnostic_status(
+                f"candidate {name}", "selected" if k == chosen else "",
+                {"attacker": c.attacker, "action": c.action, "receiver": "" if c.receiver is None else c.receiver,
+                 "pr_pass": "" if c.pr_pass is None else f"{c.pr_pass:.4f}", "pr_shoot": f"{c.pr_shoot:.4f}",
+                 "t_hat": f"{c.t_hat:.4f}", "value": f"{v:.4f}", "theta_star": f"{c.theta_star:.4f}"}))
+        elapsed = max((ns - self.first_ns) / NS, 1e-9)
+        sel = cands[chosen] if chosen is not None else None
+        arr.status.append(convert.diagnostic_status("selection", "none" if sel is None else sel.action, {
+            "active": "" if sel is None else sel.attacker, "action": "" if sel is None else sel.action,
+            "receiver": "" if sel is None or sel.receiver is None else sel.receiver,
+            "value": f"{values[chosen]:.4f}" if sel else "0", "candidates": len(cands),
+            "switches": self.selector.switches, "switches_per_s": f"{self.selector.switches / elapsed:.3f}"}))
+        self.pub_decision.publish(arr)
+
+
+def main(args=None):
+    return run(TeamNode, "team", DESCRIPTION, PARAMS, args)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,58 @@
+"""team node in an in-process executor: n^2 candidates, targets for every robot."""
+from __future__ import annotations
+
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import PoseArray
+from nav_msgs.msg import Odometry, Path
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+
+from cmsoccer_control.team_node import TeamNode
+from cmsoccer_msgs_py import convert, topics
+from cmsoccer_msgs_py.types import BallState, Pose2D
+
+NS = convert.NS
+
+
+class Field(Node):
+    def __init__(self, ctx):
+        super().__init__("fake_field", context=ctx)
+        self.ours = self.create_publisher(PoseArray, "/vision/yellow", topics.STATE_QOS)
+        self.theirs = self.create_publisher(PoseArray, "/vision/blue", topics.STATE_QOS)
+        self.ball = self.create_publisher(Odometry, "/ball/state", topics.STATE_QOS)
+        self.decisions, self.targets = [], {i: [] for i in range(5)}
+        self.create_subscription(DiagnosticArray, "/team/decision", self.decisions.append, topics.STATE_QOS)
+        for i in range(5):
+            self.create_subscription(Path, f"/yellow/robot_{i}/target", self.targets[i].append, topics.STATE_QOS)
+
+    def frame(self, k):
+        ns = k * NS // 30
+        self.ball.publish(convert.odometry_from_ball(ns, BallState(0.3, 0.1, 0.2, 0.0)))
+        self.theirs.publish(convert.pose_array(ns, [Pose2D(1.2, 0.0, 0.0), Pose2D(0.8, 0.3, 0.0)]))
+        self.ours.publish(convert.pose_array(ns, [Pose2D(-1.2, 0.0, 0.0), Pose2D(-0.4, 0.3, 0.0),
+                                                 Pose2D(-0.4, -0.3, 0.0), Pose2D(0.0, 0.5, 0.0),
+                                                 Pose2D(0.1, -0.5, 0.0)]))
+        return ns
+
+
+def test_decision_lists_n_squared_candidates_and_every_robot_gets_a_target(executor, spin, ros_context):
+    team = TeamNode(context=ros_context, parameter_overrides=[Parameter("use_sim_time", value=True)])
+    field = Field(ros_context)
+    executor.add_node(team)
+    executor.add_node(field)
+    assert spin(lambda: field.ours.get_subscription_count() >= 1 and field.ball.get_subscription_count() >= 1)
+    for k in range(1, 6):
+        ns = field.frame(k)
+        assert spin(lambda: field.decisions and convert.ns_from_stamp(field.decisions[-1].header.stamp) == ns)
+    arr = field.decisions[-1]
+    cands = [s for s in arr.status if s.name.startswith("candidate")]
+    assert len(cands) == 16                     # 4 attackers (robot 0 keeps goal): 4^2
+    assert sum(s.message == "selected" for s in cands) == 1
+    sel = convert.diagnostic_values([s for s in arr.status if s.name == "selection"][0])
+    assert sel["candidates"] == "16"
+    for kv in ("pr_shoot", "t_hat", "value"):
+        assert all(kv in convert.diagnostic_values(s) for s in cands)
+    assert spin(lambda: all(field.targets[i] for i in range(5)))
+    active = int(sel["active"])
+    assert len(field.targets[active][-1].poses) > 1   # the active agent chases the ball as f(t)
+    assert len(field.targets[0][-1].poses) == 1       # the goalie has a stationary target
