@@ -115,6 +115,7 @@ def main():
         rows.append([name, f"{statistics.median(ms):.2f}", f"{np.percentile(ms, 99):.2f}", f"{kb:.0f}"])
     progress(f"physics: {args.frames} frames of 8 steps, 10 robots driving")
     w = busy_world()
+    pyplot().imsave(IMG / "camera_frame.png", w.render())  # what the vision tracker sees
     phys = time_physics(w, args.frames)
     w.close()
     progress(f"lockstep: sim node + instant responder, {args.frames} frames")
