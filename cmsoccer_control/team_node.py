@@ -18,7 +18,8 @@ from rclpy.node import Node
 from cmsoccer_control import roles
 from cmsoccer_control.motion import intercept, time_estimate
 from cmsoccer_control.team_play import (HysteresisSelector, ProbabilityParams, action_values,
-                                        enumerate_candidates, pass_direction)
+                                        enumerate_candidates, pass_direction, select_always_shoot,
+                                        select_pass_nearest)
 from cmsoccer_control.weights import load_weights
 from cmsoccer_msgs_py import convert, topics
 from cmsoccer_msgs_py.field import ROBOTS_PER_TEAM, TEAMS, goal_attacked_by, other_team
@@ -44,6 +45,8 @@ PROB_DOCS = {
 }
 PARAMS = [
     Param("team", "yellow", "our team", choices=TEAMS),
+    Param("selector", "paper", "action selection: the paper's Value = Pr / T_hat, or a baseline",
+          choices=("paper", "always_shoot", "pass_nearest")),
     Param("goalie_id", 0, "our robot that keeps goal (not an attacker)", 0, 4),
     Param("hysteresis", 0.10, "switch the selected action only if another is this much better", 0.0, 10.0),
     Param("pass_lead", 0.05, "a pass aims this far in front of the receiver, m", 0.0, 1.0),
@@ -134,7 +137,7 @@ class TeamNode(Node):
 
         cands = enumerate_candidates(attackers, ball, self.goal, self.opponents, t_hat, self.prob,
                                      lead=self.p.pass_lead) if attackers else []
-        chosen = self.selector.select(cands) if cands else None
+        chosen = self.select(cands, attackers)
         active = receiver = None
         if chosen is not None:
             c = cands[chosen]
@@ -154,6 +157,15 @@ class TeamNode(Node):
             elif role == roles.SUPPORT:
                 self.publish_target(i, ns, roles.support_target(ball, self.team, k=i % 2))
         self.publish_decision(msg.header, cands, chosen, ns)
+
+    def select(self, cands, attackers):
+        if not cands:
+            return None
+        if self.p.selector == "always_shoot":
+            return select_always_shoot(cands)
+        if self.p.selector == "pass_nearest":
+            return select_pass_nearest(cands, attackers)
+        return self.selector.select(cands)
 
     def publish_target(self, robot_id: int, ns: int, target) -> None:
         self.pub_target[robot_id].publish(convert.path_from_poses(ns, [target]))

@@ -594,3 +594,27 @@ class HysteresisSelector:
         """Forget the current choice and the switch count."""
         self.key = None
         self.switches = 0
+
+
+# ---------------------------------------------------------------------------
+# simpler selectors: the baselines of bench/match.py (not in the paper)
+# ---------------------------------------------------------------------------
+
+def select_always_shoot(candidates: Sequence[Candidate]) -> Optional[int]:
+    """Baseline: the attacker that reaches the ball soonest always shoots."""
+    shots = [i for i, c in enumerate(candidates) if c.action == "shoot" and math.isfinite(c.t_hat)]
+    return min(shots, key=lambda i: (candidates[i].t_hat, i)) if shots else None
+
+
+def select_pass_nearest(candidates: Sequence[Candidate], positions: Mapping[int, Sequence[float]]
+                        ) -> Optional[int]:
+    """Baseline: the attacker that reaches the ball soonest passes to its nearest team-mate."""
+    first = select_always_shoot(candidates)
+    if first is None:
+        return None
+    a = candidates[first].attacker
+    passes = [i for i, c in enumerate(candidates) if c.attacker == a and c.action == "pass"]
+    if not passes:
+        return first
+    pa = _xy(positions[a])
+    return min(passes, key=lambda i: (math.dist(pa, _xy(positions[candidates[i].receiver])), i))

@@ -5,6 +5,8 @@
   ros__parameters:
     # our team (yellow|blue)
     team: "yellow"
+    # action selection: the paper's Value = Pr / T_hat, or a baseline (paper|always_shoot|pass_nearest)
+    selector: "paper"
     # our robot that keeps goal (not an attacker) [0, 4]
     goalie_id: 0
     # switch the selected action only if another is this much better [0.0, 10.0]

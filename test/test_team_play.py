@@ -370,3 +370,14 @@ def test_hysteresis_selector_counts_switches():
     sel.select(two(0.95, 0.9))   # within margin: stays on 2
     sel.select(two(1.2, 0.9))
     assert sel.key == (1, "shoot", None) and sel.switches == 2
+
+
+def test_simpler_selectors():
+    from cmsoccer_control.team_play import select_always_shoot, select_pass_nearest
+    cands = [Candidate(1, "shoot", None, None, 0.6, 2.0), Candidate(1, "pass", 2, 0.6, 0.9, 1.0),
+             Candidate(1, "pass", 3, 0.6, 0.9, 1.0), Candidate(2, "shoot", None, None, 0.8, 1.5),
+             Candidate(2, "pass", 1, 0.5, 0.4, 0.8), Candidate(3, "shoot", None, None, 0.1, 3.0)]
+    assert select_always_shoot(cands) == 3                 # attacker 2 is at the ball soonest
+    pos = {1: (0.0, 0.0), 2: (1.0, 0.0), 3: (0.2, 0.2)}
+    assert select_pass_nearest(cands, pos) == 4            # 2 passes to 1, its only team-mate candidate
+    assert select_always_shoot([]) is None

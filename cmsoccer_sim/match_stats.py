@@ -1,0 +1,89 @@
+"""Match statistics from ground truth (evaluation only; the sim package owns truth). Pure numpy.
+
+From per-frame truth (ball position, both teams' robot positions) it finds
+touches (ball centre within robot radius + ball radius + `touch_margin` of a
+robot centre), then:
+
+- possession: the team of the last robot that touched the ball, per frame;
+- passes: a touch by robot A of a team followed by the next touch by a
+  different robot: completed if that robot is A's team-mate, else lost;
+- shots: a touch after which the ball, within `shot_window` s, moves towards
+  the opponent goal at more than `shot_speed` m/s with its straight path
+  crossing the goal line inside the mouth.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from cmsoccer_msgs_py.field import BALL_RADIUS, GOAL_WIDTH, HALF_LENGTH, ROBOT_RADIUS, TEAMS, attack_sign
+
+
+@dataclass
+class Touch:
+    t: float
+    team: str
+    robot: int
+
+
+@dataclass
+class MatchStats:
+    duration: float = 0.0
+    possession: dict = field(default_factory=lambda: {t: 0.0 for t in TEAMS})  # fraction of time
+    touches: dict = field(default_factory=lambda: {t: 0 for t in TEAMS})
+    passes: dict = field(default_factory=lambda: {t: 0 for t in TEAMS})
+    passes_completed: dict = field(default_factory=lambda: {t: 0 for t in TEAMS})
+    shots: dict = field(default_factory=lambda: {t: 0 for t in TEAMS})
+
+
+def touches(t, ball, robots: dict, touch_margin: float = 0.01) -> list[Touch]:
+    """First frame of each contact. robots: team -> (N, 5, 2) positions (NaN = absent)."""
+    reach = ROBOT_RADIUS + BALL_RADIUS + touch_margin
+    out, prev = [], set()
+    for k in range(len(t)):
+        now = set()
+        for team, xy in robots.items():
+            d = np.linalg.norm(xy[k] - ball[k][None, :], axis=1)
+            now |= {(team, int(i)) for i in np.flatnonzero(d <= reach)}
+        for team, i in sorted(now - prev):
+            out.append(Touch(float(t[k]), team, i))
+        prev = now
+    return out
+
+
+def _is_shot(team, k, t, ball, shot_window, shot_speed) -> bool:
+    s = attack_sign(team)
+    goal_x = s * HALF_LENGTH
+    end = np.searchsorted(t, t[k] + shot_window)
+    for j in range(k + 1, min(end, len(t) - 1)):
+        dt = t[j + 1] - t[j]
+        if dt <= 0:
+            continue
+        v = (ball[j + 1] - ball[j]) / dt
+        if v[0] * s <= shot_speed * 0.5 or np.hypot(*v) < shot_speed:
+            continue
+        y_at_goal = ball[j, 1] + v[1] * (goal_x - ball[j, 0]) / v[0]
+        if abs(y_at_goal) < GOAL_WIDTH / 2:
+            return True
+    return False
+
+
+def match_stats(t, ball, robots: dict, touch_margin: float = 0.01, shot_window: float = 0.3,
+                shot_speed: float = 0.3) -> MatchStats:
+    t, ball = np.asarray(t, float), np.asarray(ball, float)
+    st = MatchStats(duration=float(t[-1] - t[0]) if len(t) > 1 else 0.0)
+    ts = touches(t, ball, robots, touch_margin)
+    for a, b in zip(ts, ts[1:]):
+        if (a.team, a.robot) != (b.team, b.robot):
+            st.passes[a.team] += 1
+            st.passes_completed[a.team] += int(a.team == b.team)
+    for x in ts:
+        st.touches[x.team] += 1
+        k = int(np.searchsorted(t, x.t))
+        st.shots[x.team] += int(_is_shot(x.team, k, t, ball, shot_window, shot_speed))
+    if ts and st.duration > 0:
+        bounds = [x.t for x in ts] + [float(t[-1])]
+        for x, end in zip(ts, bounds[1:]):
+            st.possession[x.team] += (end - x.t) / st.duration
+    return st
