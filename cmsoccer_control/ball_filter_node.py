@@ -81,7 +81,10 @@ class BallFilterNode(Node):
         self.last_ns = ns
         est = self.filter.update(ns / NS, z)
         if est.status != self.status:
-            self.get_logger().info(f"ball track: {est.status}")
+            # Tracking, coasting and gating alternate all the time: debug level.
+            # Losing the track and kick resets are worth a line at info.
+            log = self.get_logger().info if est.status in ("lost", "init") else self.get_logger().debug
+            log(f"ball track: {est.status}")
             self.status = est.status
         if not est.valid or est.status == "lost":
             return
