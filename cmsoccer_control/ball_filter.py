@@ -135,6 +135,11 @@ class FieldGeometry:
         """|y| below which a ball centre crossing the goal line enters the goal."""
         return 0.5 * self.goal_width
 
+    @property
+    def y_goal_side(self) -> float:
+        """|y| of the ball centre touching a goal's side wall (inside the goal)."""
+        return 0.5 * self.goal_width - self.ball_radius
+
 
 DEFAULT_FIELD = FieldGeometry()
 
@@ -280,10 +285,11 @@ def _roll(x: float, y: float, vx: float, vy: float, duration: float, decel: floa
                     dx = (xb - s * x) / (ux * s)          # back wall
                 elif ux * s < 0.0:
                     dx = (s * x - xl) / (-ux * s)         # back out through the mouth
+                yg = geom.y_goal_side
                 if uy > 0.0:
-                    dy = (ym - y) / uy
+                    dy = (yg - y) / uy
                 elif uy < 0.0:
-                    dy = (y + ym) / -uy
+                    dy = (y + yg) / -uy
             else:
                 if ux > 0.0:
                     dx = (xl - x) / ux
@@ -356,7 +362,8 @@ def _roll(x: float, y: float, vx: float, vy: float, duration: float, decel: floa
 def _clamp_start(x: float, y: float, geom: FieldGeometry) -> Tuple[float, float]:
     xl, yl, xb, ym = geom.x_wall, geom.y_wall, geom.x_back, geom.y_mouth
     if abs(x) > xl and abs(y) < ym:               # in a goal
-        return max(-xb, min(xb, x)), y
+        yg = geom.y_goal_side
+        return max(-xb, min(xb, x)), max(-yg, min(yg, y))
     return max(-xl, min(xl, x)), max(-yl, min(yl, y))
 
 

@@ -699,7 +699,12 @@ class Tracker:
         for j in np.flatnonzero(~taken):
             free = [s for s, tr in enumerate(self._opp) if tr is None]
             if not free:
-                break  # more dots than opponents: the extra ones are dropped
+                # No empty slot: a fresh detection beats a coasted track (after a
+                # kickoff reset every opponent jumps beyond the gate at once).
+                coasting = [s for s, tr in enumerate(self._opp) if tr is not None and tr[2] < t]
+                if not coasting:
+                    break  # more dots than opponents, all seen now: the extra ones are dropped
+                free = [min(coasting, key=lambda s: self._opp[s][2])]
             self._opp[free[0]] = (float(pts[j, 0]), float(pts[j, 1]), t)
         opps = [(tr[0], tr[1]) if tr is not None else (NAN, NAN) for tr in self._opp]
         opp_age = [t - tr[2] if tr is not None else math.inf for tr in self._opp]

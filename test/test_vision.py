@@ -425,3 +425,15 @@ def test_world_camera_matches_rendered_pixels(world):
         err.append((b[0] - x, b[1] - y))
     bias = np.linalg.norm(np.mean(err, axis=0))
     assert bias < 0.001, f"ball position bias {bias * 1e3:.1f} mm with world.camera"
+
+
+def test_tracker_follows_opponents_that_all_jump_at_once():
+    """After a kickoff reset every opponent is beyond the gate: fresh detections replace coasted tracks."""
+    from cmsoccer_control.vision import Detections, Tracker
+    tr = Tracker()
+    before = [(0.1 * i, 0.5) for i in range(5)]
+    after = [(0.1 * i + 1.0, -0.5) for i in range(5)]
+    tr.update(Detections(opponents=before), 0.0)
+    state = tr.update(Detections(opponents=after), 1 / 30)
+    got = sorted(p for p in state.opponents if np.isfinite(p[0]))
+    assert got == sorted(after)
