@@ -13,6 +13,13 @@ NODES = {
     "motion_controller": "cmsoccer_control.motion_controller_node:main",
     "radio_bridge": "cmsoccer_control.radio_bridge_node:main",
     "team": "cmsoccer_control.team_node:main",
+    "bag_recorder": "cmsoccer_control.bag_recorder_node:main",
+    "bag_player": "cmsoccer_control.bag_player_node:main",
+}
+
+# Command-line tools that are not nodes.
+TOOLS = {
+    "report": "cmsoccer_sim.report:main",
 }
 
 setup(
@@ -30,5 +37,5 @@ setup(
     maintainer_email="dev@cmsoccer.invalid",
     description="CMUnited-98 motion control as a ROS 2 Jazzy node graph",
     license="Apache-2.0",
-    entry_points={"console_scripts": [f"{k} = {v}" for k, v in NODES.items()]},
+    entry_points={"console_scripts": [f"{k} = {v}" for k, v in {**NODES, **TOOLS}.items()]},
 )

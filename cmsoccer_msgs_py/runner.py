@@ -5,18 +5,24 @@ import argparse
 import sys
 
 import rclpy
-from rclpy.executors import ExternalShutdownException
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.utilities import remove_ros_args
 
 
-def parse_help(prog: str, description: str, params, argv=None) -> None:
-    """Handle --help (and reject stray arguments) before ROS starts."""
+def parse_help(prog: str, description: str, params, argv=None, extra_args=None):
+    """Handle --help (and reject stray arguments) before ROS starts.
+
+    extra_args: optional callback(parser) adding the node's own command-line
+    arguments (e.g. a positional bag file); returns the parsed namespace.
+    """
     argv = list(sys.argv if argv is None else argv)
     epilog = "parameters (-p name:=value, or --params-file config/<node>.yaml):\n" + "\n".join(
         f"  {p.name} (default {p.default!r}{_range(p)}): {p.description}" for p in params)
     ap = argparse.ArgumentParser(prog=prog, description=description, epilog=epilog,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.parse_args(remove_ros_args(argv)[1:])
+    if extra_args is not None:
+        extra_args(ap)
+    return ap.parse_args(remove_ros_args(argv)[1:])
 
 
 def _range(p) -> str:
@@ -27,23 +33,35 @@ def _range(p) -> str:
     return ""
 
 
-def run(node_factory, prog: str, description: str, params, args=None) -> int:
-    """Create the node, spin until Ctrl-C / SIGTERM / the node's own `done`, shut down cleanly."""
-    parse_help(prog, description, params, args)
+def run(node_factory, prog: str, description: str, params, args=None, extra_args=None) -> int:
+    """Create the node, spin until Ctrl-C / SIGTERM / the node's own `done`, shut down cleanly.
+
+    With extra_args (see parse_help), node_factory is called with the parsed
+    namespace. The node's destroy_node runs on every way out (bag files are
+    finalised there).
+    """
+    ns = parse_help(prog, description, params, args, extra_args)
     rclpy.init(args=args)
     node = None
     try:
-        node = node_factory()
+        node = node_factory(ns) if extra_args is not None else node_factory()
         done = getattr(node, "done", None)
-        if done is not None:
-            rclpy.spin_until_future_complete(node, done)
-        else:
-            rclpy.spin(node)
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        # spin_once with a timeout, not spin(): under rclpy/Fast DDS the wake-up
+        # on a signal is sometimes lost (an idle node hung on 1 SIGINT in 72);
+        # a bounded wait re-checks rclpy.ok() at least 4 times a second.
+        while rclpy.ok() and not (done is not None and done.done()):
+            executor.spin_once(timeout_sec=0.25)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except ValueError as e:  # a bad parameter at start-up: one clear line, exit non-zero
         print(f"[{prog}] error: {e}", file=sys.stderr)
         return 2
+    except Exception:
+        if rclpy.ok():
+            raise
+        # Ctrl-C / SIGTERM while the node was starting: rcl calls on the shut-down context fail.
     finally:
         if node is not None:
             node.destroy_node()
