@@ -5,7 +5,7 @@ set -euo pipefail
 usage() {
   cat <<'USAGE'
 usage: ./launch.sh [--duration S] [--seed N] [--clock realtime|lockstep] [--opponent POLICY]
-                   [--no-record] [--help]
+                   [--selector S] [--no-record] [--help]
 
 Starts every node of the graph as its own process (logs per node under
 runs/<UTC time>_<seed>/), plays until --duration sim seconds have passed,
@@ -16,18 +16,20 @@ Exits non-zero if any node died, naming it.
   --seed N        random seed (default 1)
   --clock MODE    realtime (default) or lockstep (as fast as the graph allows)
   --opponent P    none, static, goalie, defenders, chaser, mix (default)
+  --selector S    team action selection: paper (default), always_shoot, pass_nearest
   --no-record     do not write a bag
   --help          this text
 USAGE
 }
 
-DURATION=60 SEED=1 CLOCK=realtime OPPONENT=mix RECORD=1
+DURATION=60 SEED=1 CLOCK=realtime OPPONENT=mix RECORD=1 SELECTOR=paper
 while [ $# -gt 0 ]; do
   case "$1" in
     --duration) DURATION="$2"; shift 2 ;;
     --seed) SEED="$2"; shift 2 ;;
     --clock) CLOCK="$2"; shift 2 ;;
     --opponent) OPPONENT="$2"; shift 2 ;;
+    --selector) SELECTOR="$2"; shift 2 ;;
     --no-record) RECORD=0; shift ;;
     -h|--help) usage; exit 0 ;;
     *) echo "launch.sh: unknown option $1" >&2; usage >&2; exit 2 ;;
@@ -55,18 +57,25 @@ start() { # start NAME MODULE ARGS...: one node, one process, one log
   echo "launch.sh: started $name (pid ${PIDS[$name]}, log $RUN/$name.log)"
 }
 
-# The graph: one process per node, every node but the sim on sim time.
+# The graph: one process per node, every node but the sim on sim time. The
+# sim starts last, after the others had time to discover each other, so no
+# early frame is lost (and the recorder sees the match from its first frame).
 ST=(-p use_sim_time:=true)
-start sim cmsoccer_sim.sim_node --params-file config/sim.yaml \
-  -p duration:="$DURATION" -p seed:="$SEED" -p clock:="$CLOCK" -p opponent:="$OPPONENT"
+if [ $RECORD = 1 ]; then
+  start bag_recorder cmsoccer_control.bag_recorder_node --params-file config/bag_recorder.yaml "${ST[@]}" \
+    -p folder:="$ROOT/bags" -p seed:="$SEED"
+fi
 start vision_tracker cmsoccer_control.vision_tracker_node --params-file config/vision_tracker.yaml "${ST[@]}"
 start ball_filter cmsoccer_control.ball_filter_node --params-file config/ball_filter.yaml "${ST[@]}"
 for i in 0 1 2 3 4; do
   start "motion_controller_$i" cmsoccer_control.motion_controller_node --params-file config/motion_controller.yaml \
     "${ST[@]}" -r __ns:=/yellow/robot_$i -p robot_id:=$i
 done
-start team cmsoccer_control.team_node --params-file config/team.yaml "${ST[@]}"
+start team cmsoccer_control.team_node --params-file config/team.yaml "${ST[@]}" -p selector:="$SELECTOR"
 start radio_bridge cmsoccer_control.radio_bridge_node --params-file config/radio_bridge.yaml "${ST[@]}"
+sleep 2
+start sim cmsoccer_sim.sim_node --params-file config/sim.yaml \
+  -p duration:="$DURATION" -p seed:="$SEED" -p clock:="$CLOCK" -p opponent:="$OPPONENT" -p start_delay:=1.0
 
 STOPPING=0
 stop_all() {
@@ -107,6 +116,12 @@ trap - INT TERM
 for n in "${ORDER[@]}"; do wait "${PIDS[$n]}" 2>/dev/null || true; done
 
 grep -h "final score" "$RUN/sim.log" | sed 's/.*duration/launch.sh: duration/' || true
+if [ $RECORD = 1 ]; then
+  BAG=$(sed -n 's/.*recording [0-9]* topics to \([^ ]*\.mcap\).*/\1/p' "$RUN/bag_recorder.log" | head -n1)
+  if [ -n "$BAG" ] && [ -f "$BAG" ]; then
+    echo "launch.sh: bag $BAG ($(du -h "$BAG" | cut -f1)); report: python -m cmsoccer_sim.report $BAG"
+  fi
+fi
 if [ ${#DIED[@]} -gt 0 ]; then
   echo "launch.sh: node(s) died: ${DIED[*]} (see their logs in $RUN)" >&2
   exit 1

@@ -75,6 +75,7 @@ class VisionTrackerNode(Node):
         self.tracker = Tracker(self.params)
         self.camera = None
         self._camera_p = None
+        self._waiting = None
         self.frames = 0
         self.skipped = 0
         self.ms = []
@@ -88,16 +89,22 @@ class VisionTrackerNode(Node):
                                  topics.CAMERA_IMAGE.qos)
 
     def on_info(self, msg) -> None:
-        if self._camera_p == tuple(msg.p):
-            return
-        try:
-            self.camera = convert.model_from_camera_info(msg)
-            self._camera_p = tuple(msg.p)
-        except ValueError as e:
-            self.get_logger().error(f"camera_info rejected: {e}", throttle_duration_sec=5.0)
+        if self._camera_p != tuple(msg.p):
+            try:
+                self.camera = convert.model_from_camera_info(msg)
+                self._camera_p = tuple(msg.p)
+            except ValueError as e:
+                self.get_logger().error(f"camera_info rejected: {e}", throttle_duration_sec=5.0)
+        if self._waiting is not None and self.camera is not None:  # the first image came before its info
+            image, self._waiting = self._waiting, None
+            self.on_image(image)
 
     def on_image(self, msg) -> None:
         if self.camera is None:
+            if self._waiting is None:  # keep the very first image until its camera_info arrives
+                self._waiting = msg
+                return
+            self._waiting = msg
             return self._skip("no camera_info received yet: cannot map pixels to the field")
         try:
             rgb = convert.rgb_from_image(msg)

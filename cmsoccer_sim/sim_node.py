@@ -58,6 +58,7 @@ PARAMS = [
     Param("goal_pause", 1.0, "s between a goal and the kickoff", 0.0, 10.0),
     Param("stuck_time", 10.0, "s a still ball waits before it is moved to a free point", 0.5, 600.0),
     Param("publish_truth", True, "publish /sim/truth/* (evaluation only)"),
+    Param("start_delay", 0.2, "wall s between start-up and the first frame (lets subscribers connect)", 0.0, 60.0),
 ]
 
 DESCRIPTION = "pybullet field, 10 differential-drive robots, ball, 30 Hz overhead camera, radio receiver, referee"
@@ -88,6 +89,7 @@ class SimNode(Node):
         self.stats = collections.Counter()
         self.awaiting: dict[str, int] = {}  # team -> stamp_ns of the frame waiting for an answer
         self.done = Future()
+        self._started = False
         self._kickoff()
 
         self.pub_clock = self._pub(topics.CLOCK)
@@ -108,9 +110,9 @@ class SimNode(Node):
         if p.clock == "lockstep":
             self._timeout_timer = self.create_timer(p.lockstep_timeout, self._on_lockstep_timeout, clock=self.wall)
             self._timeout_timer.cancel()
-            self._start_timer = self.create_timer(0.2, self._lockstep_start, clock=self.wall)
+            self._start_timer = self.create_timer(p.start_delay or 0.01, self._lockstep_start, clock=self.wall)
         else:
-            self._wall_start = time.monotonic()
+            self._wall_start = time.monotonic() + p.start_delay
             self.create_timer(1.0 / (4.0 * p.frame_rate), self._on_realtime_tick, clock=self.wall)
         self.get_logger().info(
             f"{p.clock} clock, {p.camera_width}x{p.camera_height} camera at {p.frame_rate:g} Hz, "
@@ -238,11 +240,23 @@ class SimNode(Node):
                   "frame": self.frame, "clock": self.p.clock,
                   "lockstep_timeouts": self.stats["lockstep_timeouts"]}
         for k in ("radio_packets", "radio_acks", "radio_dropped", "radio_rejected", "radio_bad_fields",
-                  "unsticks"):
+                  "unsticks", "realtime_overruns"):
             values[k] = self.stats[k]
+        if self.p.clock == "realtime":  # lets a latency probe map stamps to CLOCK_MONOTONIC
+            values["monotonic_at_sim_zero"] = f"{self._wall_start:.6f}"
+            values["real_time_factor"] = self.p.real_time_factor
         return convert.diagnostic_status("cmsoccer/game", self.ref.phase, values, hardware_id="sim")
 
     def _lockstep_start(self) -> None:
+        # Wait (up to 10 s) until a radio publisher and the camera's subscribers
+        # are matched: frames sent before discovery would only time out.
+        self._start_checks = getattr(self, "_start_checks", 0) + 1
+        matched = (self.count_publishers(topics.RADIO_TX.name) > 0 and self.pub_image.get_subscription_count() > 0
+                   and self.pub_info.get_subscription_count() > 0)
+        if not matched and self._start_checks * max(self.p.start_delay, 0.01) < 10.0:
+            return
+        if not matched:
+            self.get_logger().warning("lockstep: starting without a radio publisher or camera subscriber")
         self._start_timer.cancel()
         self._publish_frame()  # frame 0 at t = 0
         self.awaiting = {t: 0 for t in self.radio_teams}
@@ -260,6 +274,11 @@ class SimNode(Node):
         self._advance_frame()
 
     def _on_realtime_tick(self) -> None:
+        if time.monotonic() < self._wall_start:
+            return
+        if self.frame == 0 and not self._started:
+            self._started = True
+            self._publish_frame()  # frame 0 at t = 0
         target_ns = (time.monotonic() - self._wall_start) * self.p.real_time_factor * NS
         behind = 0
         while self.sim_ns + self.frame_dt_ns <= target_ns and not self.done.done():

@@ -51,3 +51,5 @@
     stuck_time: 10.0
     # publish /sim/truth/* (evaluation only)
     publish_truth: true
+    # wall s between start-up and the first frame (lets subscribers connect) [0.0, 60.0]
+    start_delay: 0.2

@@ -57,10 +57,13 @@ def test_bad_images_are_skipped_and_the_node_lives(executor, spin, ros_context):
         executor.add_node(n)
     assert spin(lambda: img_pub.get_subscription_count() >= 1 and info_pub.get_subscription_count() >= 1)
     white = np.full((270, 480, 3), 255, np.uint8)
-    img_pub.publish(convert.image_from_rgb(1, white))          # no camera_info yet
+    img_pub.publish(convert.image_from_rgb(1, white))          # no camera_info yet: held
+    spin(lambda: vision._waiting is not None)
+    img_pub.publish(convert.image_from_rgb(2, white))          # still none: skipped, the newest held
     assert spin(lambda: vision.skipped == 1)
-    info_pub.publish(convert.camera_info_from_model(1, overhead_camera(480, 270, 26.0, 4.0)))
-    assert spin(lambda: vision.camera is not None)
+    info_pub.publish(convert.camera_info_from_model(2, overhead_camera(480, 270, 26.0, 4.0)))
+    assert spin(lambda: vision.camera is not None and len(ear.ours) == 1)   # the held frame, processed
+    assert convert.ns_from_stamp(ear.ours[0].header.stamp) == 2
     bad = [Image(encoding="bgr8", width=480, height=270, step=1440, data=bytes(480 * 270 * 3)),
            Image(encoding="rgb8", width=480, height=270, step=1440, data=bytes(1000)),
            Image(encoding="rgb8", width=0, height=0, step=0, data=b""),
@@ -69,6 +72,6 @@ def test_bad_images_are_skipped_and_the_node_lives(executor, spin, ros_context):
         img_pub.publish(m)
         assert spin(lambda: vision.skipped == 2 + i), i
     img_pub.publish(convert.image_from_rgb(3, white))          # a good, empty frame
-    assert spin(lambda: len(ear.ours) == 1 and len(ear.opp) == 1)
-    assert all(math.isnan(p.position.x) for p in ear.ours[0].poses)   # nobody seen: five NaN poses
-    assert len(ear.ours[0].poses) == 5 and ear.opp[-1].poses == [] and ear.ball == []
+    assert spin(lambda: len(ear.ours) == 2 and len(ear.opp) == 2)
+    assert all(math.isnan(p.position.x) for p in ear.ours[-1].poses)  # nobody seen: five NaN poses
+    assert len(ear.ours[-1].poses) == 5 and ear.opp[-1].poses == [] and ear.ball == []
