@@ -1,0 +1,74 @@
+"""Matches against the default scripted opponent: the paper's selection and two simpler selectors.
+
+    python bench/match.py [--minutes 10] [--seed 1] [--selectors paper,always_shoot,pass_nearest]
+
+Each selector plays one lockstep match of the whole graph (./launch.sh, separate
+processes, recorded), in the same run and with the same seed; the report
+module reads each bag. Prints goals for and against, goal difference per 10
+minutes, passes attempted and completed, shots, possession and lockstep
+timeouts; writes docs/img/bench_match.png.
+"""
+from __future__ import annotations
+
+import argparse
+import re
+import subprocess
+import time
+
+from common import ROOT, IMG, progress, pyplot, table  # noqa: I001
+
+from cmsoccer_sim import report
+
+
+def play(selector: str, seconds: float, seed: int) -> dict:
+    cmd = [str(ROOT / "launch.sh"), "--clock", "lockstep", "--duration", str(seconds), "--seed", str(seed),
+           "--selector", selector]
+    progress(f"{selector}: {' '.join(cmd[1:])}")
+    t0 = time.monotonic()
+    out = subprocess.run(cmd, capture_output=True, text=True)
+    wall = time.monotonic() - t0
+    m = re.search(r"launch.sh: bag (\S+\.mcap)", out.stdout)
+    if out.returncode != 0 or not m:
+        raise SystemExit(f"{selector}: launch.sh failed ({out.returncode}):\n{out.stdout[-2000:]}\n{out.stderr[-2000:]}")
+    bag = m.group(1)
+    s = report.summary(report.load(bag))
+    report.plot(report.load(bag), s, IMG / f"match_{selector}.png")
+    s.update(selector=selector, wall_s=wall, bag=bag)
+    progress(f"{selector}: yellow {s['score']['yellow']} - blue {s['score']['blue']} in {wall:.0f} s wall")
+    return s
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--minutes", type=float, default=10.0)
+    ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--selectors", default="paper,always_shoot,pass_nearest")
+    a = ap.parse_args()
+    results = [play(sel, a.minutes * 60, a.seed) for sel in a.selectors.split(",")]
+    rows = []
+    for s in results:
+        gf, ga = s["score"]["yellow"], s["score"]["blue"]
+        per10 = (gf - ga) * 600.0 / max(s["duration_s"], 1e-9)
+        rows.append([s["selector"], gf, ga, f"{per10:+.1f}", s["passes"]["yellow"], s["passes_completed"]["yellow"],
+                     s["shots"]["yellow"], s["shots"]["blue"], f"{s['possession']['yellow']:.0%}",
+                     f"{s['possession']['blue']:.0%}", s["lockstep_timeouts"], f"{s['wall_s']:.0f}"])
+    print(f"\n{a.minutes:g} sim minutes per selector, lockstep, seed {a.seed}, opponent 'mix'\n")
+    print(table(["selector", "goals for", "against", "diff / 10 min", "passes", "completed", "shots",
+                 "shots against", "possession", "opp. possession", "lockstep timeouts", "wall s"], rows))
+    plt = pyplot()
+    fig, ax = plt.subplots(figsize=(7, 3.5))
+    names = [s["selector"] for s in results]
+    x = range(len(names))
+    ax.bar([i - 0.2 for i in x], [s["score"]["yellow"] for s in results], 0.4, label="goals for", color="goldenrod")
+    ax.bar([i + 0.2 for i in x], [s["score"]["blue"] for s in results], 0.4, label="goals against", color="royalblue")
+    ax.set_xticks(list(x), names)
+    ax.set_ylabel("goals")
+    ax.set_title(f"{a.minutes:g} sim minutes against the scripted 'mix' opponent (seed {a.seed})")
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(IMG / "bench_match.png", dpi=110)
+    progress(f"wrote {IMG / 'bench_match.png'}")
+
+
+if __name__ == "__main__":
+    main()
