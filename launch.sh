@@ -108,8 +108,10 @@ while [ $STOPPING = 0 ]; do
   sleep 0.2
 done
 if [ $STOPPING = 0 ]; then
-  sim_rc=0; wait "${PIDS[sim]}" 2>/dev/null || sim_rc=$?
-  [ "${#DIED[@]}" -eq 0 ] && [ $sim_rc -ne 0 ] && DIED+=("sim (exit $sim_rc)")
+  if [ ${#DIED[@]} -eq 0 ]; then  # the sim ended: its duration, or a crash
+    sim_rc=0; wait "${PIDS[sim]}" 2>/dev/null || sim_rc=$?
+    [ $sim_rc -ne 0 ] && DIED+=("sim (exit $sim_rc)")
+  fi
   stop_all
 fi
 trap - INT TERM
