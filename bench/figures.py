@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """The paper's motion-control figures, regenerated from simulator runs through the real nodes.
 
-    python bench/figures.py [--proposal] [--seed S]
+    python bench/figures.py [--proposal] [--ctrl k=v,...] [--obstacle-lead S] [--weights FILE] [--seed S]
 
   docs/img/fig3a_orientation.png  Fig. 3a: reaching the (still) ball with a specified
                                   orientation, to the right (theta* = 0), from three starts
@@ -19,7 +19,8 @@ for Fig. 5), as in bench/motion.py. The field is drawn to scale (walls,
 goals, centre line), our robot's path with heading ticks every 0.1 s (and
 its outline every 0.5 s), obstacles with their clearance circles, the ball
 and its path. --proposal draws the proposed motion.py change instead
-(bench/motion.py install_proposal; files get a _proposal suffix).
+(bench/motion.py install_proposal; files get a _proposal suffix); --ctrl and
+--obstacle-lead as in bench/motion.py.
 """
 from __future__ import annotations
 
@@ -38,6 +39,7 @@ from cmsoccer_msgs_py.field import (BALL_RADIUS, GOAL_DEPTH, GOAL_WIDTH, HALF_LE
                                     WALL_THICKNESS)
 
 CLEARANCE = next(p.default for p in CTRL_PARAMS if p.name == "obstacle_clearance")
+WEIGHTS_FILE = bench.WEIGHTS_FILE
 ROBOT_COLOURS = ("tab:red", "tab:purple", "tab:green")
 
 
@@ -129,7 +131,7 @@ def fig3a(seed, weights, suffix):
     starts = [(0.55, 0.35, math.radians(-150.0)), (0.45, -0.40, math.radians(90.0)),
               (-0.15, 0.50, math.radians(0.0))]
     trials = [StillBallTrial(s, ball, 0.0) for s in starts]
-    bench.with_graph("fig3a", lambda g: [g.run(tr) for tr in trials], seed=seed)
+    bench.with_graph("fig3a", lambda g: [g.run(tr) for tr in trials], seed=seed, weights_file=WEIGHTS_FILE)
     plt = pyplot()
     fig, ax = plt.subplots(figsize=(10, 6))
     draw_field(ax, "Fig. 3a: reaching the ball with a specified orientation (theta* = 0, to the right); "
@@ -157,16 +159,18 @@ def fig3b(seed, weights, suffix):
     obstacles = [(-0.65, -0.02), (-0.25, 0.12), (-0.2, -0.18), (0.25, 0.05), (0.7, 0.12)]
     avoid = bench.CrossTrial(start, goal, obstacles)
     straight = bench.CrossTrial(start, goal, obstacles)
-    bench.with_graph("fig3b/avoid", lambda g: g.run(avoid), seed=seed)
-    bench.with_graph("fig3b/straight", lambda g: g.run(straight), seed=seed, ctrl={"obstacle_clearance": 0.0})
+    bench.with_graph("fig3b/avoid", lambda g: g.run(avoid), seed=seed, weights_file=WEIGHTS_FILE)
+    bench.with_graph("fig3b/straight", lambda g: g.run(straight), seed=seed, weights_file=WEIGHTS_FILE,
+                     ctrl={"obstacle_clearance": 0.0})
     from matplotlib.patches import Circle
+    clearance = bench.EXTRA_CTRL.get("obstacle_clearance", CLEARANCE)
     plt = pyplot()
     fig, ax = plt.subplots(figsize=(10, 6))
-    draw_field(ax, f"Fig. 3b: avoiding obstacles (five still robots, clearance circles r = {CLEARANCE:.2f} m "
+    draw_field(ax, f"Fig. 3b: avoiding obstacles (five still robots, clearance circles r = {clearance:.2f} m "
                "dashed); heading ticks every 0.1 s")
     for i, (x, y) in enumerate(obstacles):
         ax.add_patch(Circle((x, y), ROBOT_RADIUS, facecolor="tab:blue", edgecolor="k", lw=0.5, zorder=3))
-        ax.add_patch(Circle((x, y), CLEARANCE, fill=False, edgecolor="tab:blue", ls="--", lw=0.7, zorder=3))
+        ax.add_patch(Circle((x, y), clearance, fill=False, edgecolor="tab:blue", ls="--", lw=0.7, zorder=3))
     for tr, c, name in [(avoid, "tab:red", "with obstacle avoidance (paper 3.2)"),
                         (straight, "0.45", "baseline: no obstacle rule (obstacle_clearance 0)")]:
         gap = (tr.min_dist - 2 * ROBOT_RADIUS) * 100
@@ -191,14 +195,19 @@ def fig5(seed, weights, suffix):
     ball0 = (float(p0[0]), float(p0[1]), float(u[0] * v0), float(u[1] * v0))
     trials = {mode: bench.BallTrial(robot, ball0, 0.0, mode, weights) for mode in ("chase", "intercept")}
     for mode, tr in trials.items():
-        bench.with_graph(f"fig5/{mode}", lambda g, tr=tr: g.run(tr), seed=seed, ball_filter=True)
+        bench.with_graph(f"fig5/{mode}", lambda g, tr=tr: g.run(tr), seed=seed, ball_filter=True,
+                         weights_file=WEIGHTS_FILE)
     plt = pyplot()
     fig, axs = plt.subplots(2, 1, figsize=(10, 11))
     t_star = trials["intercept"].t_star0
     for ax, (mode, tr), letter in zip(axs, trials.items(), "ab"):
         t_end = tr.contact[0] if tr.contact else tr.traj[-1][0]
-        kind = "stationary target: the ball's current position every frame" if mode == "chase" else \
-            f"moving target f(t) from /ball/prediction, driven to f(t*) (t* = {t_star:.2f} s at t = 0)"
+        if mode == "chase":
+            kind = "stationary target: the ball's current position every frame"
+        elif t_star is not None:
+            kind = f"moving target f(t) from /ball/prediction, driven to f(t*) (t* = {t_star:.2f} s at t = 0)"
+        else:
+            kind = "moving target f(t) from /ball/prediction (no t* within 3 s at t = 0: last predicted point)"
         res = (f"touch at {tr.contact[0]:.2f} s facing {math.degrees(tr.contact[2]):.0f} deg off theta*"
                if tr.contact else "no touch")
         draw_field(ax, f"Fig. 5{letter}: {kind}; t = 0 to the touch ({res})")
@@ -229,10 +238,19 @@ def main():
     ap.add_argument("--weights", default=str(bench.WEIGHTS_FILE))
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--only", default="3a,3b,5")
+    ap.add_argument("--ctrl", default="", help="extra MotionControllerNode parameters, e.g. obstacle_clearance=0.22")
+    ap.add_argument("--obstacle-lead", type=float, default=0.0, help="s, see bench/motion.py")
     args = ap.parse_args()
     t0 = time.perf_counter()
     if args.proposal:
         bench.install_proposal(**bench.PROPOSAL)
+    for item in filter(None, args.ctrl.split(",")):
+        k, _, v = item.partition("=")
+        bench.EXTRA_CTRL[k] = v.lower() == "true" if v.lower() in ("true", "false") else float(v)
+    if args.obstacle_lead > 0:
+        bench.install_obstacle_lead(args.obstacle_lead)
+    global WEIGHTS_FILE
+    WEIGHTS_FILE = args.weights
     weights = load_weights(args.weights)
     suffix = "_proposal" if args.proposal else ""
     only = set(args.only.split(","))

@@ -1,7 +1,11 @@
 #!/usr/bin/env python3
 """Motion control in the simulator, through the real nodes: go-to-pose, obstacles, moving ball, CPU.
 
-    python bench/motion.py [--n N] [--only a,b,c,d] [--seed S] [--weights FILE]
+    python bench/motion.py [--n N] [--only a,b,c,d] [--seed S] [--weights FILE] [--also-first K]
+                           [--proposal] [--ctrl k=v,...] [--obstacle-lead S]
+
+(--proposal, --ctrl and --obstacle-lead measure proposed changes in this
+process by monkeypatching; the repository's motion.py is not touched.)
 
 Every trial runs in one in-process graph: SimNode (lockstep clock, opponent
 'none') + VisionTrackerNode + MotionControllerNode (yellow robot 0) +
