@@ -20,7 +20,8 @@ from rclpy.node import Node
 from std_msgs.msg import UInt8MultiArray
 
 from cmsoccer_control.radio_link import (FrameCollector, Latest, RateLimiter, live_robots, packet_commands,
-                                         sanitize_wheels, wheels_from_twist)
+                                         sanitize_wheels)
+from cmsoccer_control.motion import wheels_from_twist
 from cmsoccer_msgs_py import convert, radio, topics
 from cmsoccer_msgs_py.field import ROBOTS_PER_TEAM, TEAMS
 from cmsoccer_msgs_py.params import Param, declare_all

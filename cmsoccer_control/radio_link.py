@@ -1,4 +1,4 @@
-"""The radio bridge's logic, pure: wheel speeds from twists, clamping, the 20 Hz
+"""The radio bridge's logic, pure: clamping wheel speeds, the 20 Hz
 rate limit, the watchdog, and which robots a camera frame still waits for.
 
 The paper's radio carried "over twenty commands every second" for each of
@@ -11,11 +11,6 @@ import math
 from dataclasses import dataclass, field
 
 from cmsoccer_msgs_py.radio import WheelCommand
-
-
-def wheels_from_twist(v: float, omega: float, wheel_base: float) -> tuple[float, float]:
-    """Differential drive: v_l = v - omega L / 2, v_r = v + omega L / 2."""
-    return (v - omega * wheel_base / 2.0, v + omega * wheel_base / 2.0)
 
 
 def sanitize_wheels(v_l: float, v_r: float, limit: float) -> tuple[float, float, str | None]:

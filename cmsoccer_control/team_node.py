@@ -129,7 +129,7 @@ class TeamNode(Node):
 
         def t_hat(robot_id, point, theta):
             pose = poses[robot_id]
-            if point is ball or (point[0] == ball[0] and point[1] == ball[1]):
+            if point[0] == ball[0] and point[1] == ball[1]:  # the ball itself: it moves, intercept it
                 f = np.column_stack([path, np.full(len(path), theta)])
                 res = intercept(pose, f, self.weights, DT, self.p.horizon)
                 return res.t_star if res.found else max(res.t_hat, self.p.horizon)

@@ -4,8 +4,8 @@ from __future__ import annotations
 import math
 
 from cmsoccer_control.radio_link import (FrameCollector, Latest, RateLimiter, live_robots, packet_commands,
-                                         sanitize_wheels, wheels_from_twist)
-from cmsoccer_control.motion import twist_from_wheels
+                                         sanitize_wheels)
+from cmsoccer_control.motion import twist_from_wheels, wheels_from_twist
 
 MS = 1_000_000
 
