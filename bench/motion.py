@@ -356,7 +356,8 @@ class Graph:
         self.sim = SimNode(context=self.ctx, parameter_overrides=[
             Parameter("clock", value="lockstep"), Parameter("opponent", value="none"),
             Parameter("seed", value=int(seed)), Parameter("stuck_time", value=600.0),
-            Parameter("lockstep_timeout", value=float(lockstep_timeout))])
+            Parameter("lockstep_timeout", value=float(lockstep_timeout))]
+            + [Parameter(k, value=v) for k, v in EXTRA_SIM.items()])
         self.vision = VisionTrackerNode(context=self.ctx, parameter_overrides=st)
         self.ball = BallFilterNode(context=self.ctx, parameter_overrides=st) if ball_filter else None
         if controller == "cmu":
@@ -786,6 +787,19 @@ GRAPH_STATS = []
 
 
 EXTRA_CTRL: dict = {}   # --ctrl: MotionControllerNode parameters for every configuration (theirs win)
+EXTRA_SIM: dict = {}    # --sim: SimNode parameters for every graph
+
+
+def parse_value(text: str):
+    """A --ctrl / --sim value: true/false, an int, a float, else the string itself."""
+    if text.lower() in ("true", "false"):
+        return text.lower() == "true"
+    for kind in (int, float):
+        try:
+            return kind(text)
+        except ValueError:
+            pass
+    return text
 
 
 def with_graph(name, fn, **graph_kw):
@@ -1030,6 +1044,7 @@ def main():
                          "sequence: equal to a --n K run, for comparing with a smaller run)")
     ap.add_argument("--ctrl", default="", help="extra MotionControllerNode parameters for every configuration, "
                     "e.g. c=0.25,obstacle_clearance=0.22 (the baseline's obstacle_clearance 0 still wins)")
+    ap.add_argument("--sim", default="", help="extra SimNode parameters for every graph, e.g. radio_drop=0.03")
     ap.add_argument("--obstacle-lead", type=float, default=0.0,
                     help="s: lead obstacles by their velocity (install_obstacle_lead, a proposal), 0 = off")
     ap.add_argument("--proposal", action="store_true",
@@ -1039,7 +1054,10 @@ def main():
         install_proposal(**PROPOSAL)
     for item in filter(None, args.ctrl.split(",")):
         k, _, v = item.partition("=")
-        EXTRA_CTRL[k] = v.lower() == "true" if v.lower() in ("true", "false") else float(v)
+        EXTRA_CTRL[k] = parse_value(v)
+    for item in filter(None, args.sim.split(",")):
+        k, _, v = item.partition("=")
+        EXTRA_SIM[k] = parse_value(v)
     if args.obstacle_lead > 0:
         install_obstacle_lead(args.obstacle_lead)
     only = set(args.only.split(","))
@@ -1048,6 +1066,7 @@ def main():
     print(f"bench/motion.py --n {args.n} --only {args.only} --seed {args.seed}"
           f"{' --proposal ' + str(PROPOSAL) if args.proposal else ' (motion.py as it is)'}"
           f"{' --ctrl ' + str(EXTRA_CTRL) if EXTRA_CTRL else ''}"
+          f"{' --sim ' + str(EXTRA_SIM) if EXTRA_SIM else ''}"
           f"{f' --obstacle-lead {args.obstacle_lead:g}' if args.obstacle_lead else ''}; weights {args.weights}: "
           f"w_d={weights.w_d:g} w_alpha={weights.w_alpha:g} w_gamma={weights.w_gamma:g}")
     sfx = "_proposal" if args.proposal else ""
