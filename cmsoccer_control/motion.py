@@ -33,8 +33,12 @@ Notes on the text (read against the extracted paper):
   slowly (at a rate ~ (pi - alpha)^2): a robot facing almost exactly away
   backs a long way; one with the target well off its rear backs briefly and
   turns round.
-* Everything added beyond the paper (final in-place alignment, the slow-down
-  ramp, the obstacle rules for inside-a-circle and near-the-target, the
+* Eq. 1's turn rate 2 v sin^2(alpha) / L is 20 rad/s at 1 m/s with
+  L = 0.10 m: far more than wheels limited to ~3 m/s^2 follow within the
+  ~0.1 s the camera-radio loop lags, so the heading overshoots and weaves
+  (measured in the simulator, bench/motion.py). `limit_turn` caps it.
+* Everything added beyond the paper (final in-place alignment, the turn
+  rate cap, the stopping slow-down, the obstacle rules for inside-a-circle and near-the-target, the
   backwards reading of alpha in T_hat) is marked as such in the docstrings.
 """
 from __future__ import annotations
@@ -57,7 +61,7 @@ _MIN_SPEED_FRACTION = 1e-3  # intercept speed floor, keeps it in (0, v_max]
 
 __all__ = [
     "TimeWeights", "InterceptResult", "ControlParams", "ControlOutput",
-    "wheel_velocities_for_direction", "wheel_velocities", "clearance_direction",
+    "wheel_velocities_for_direction", "wheel_velocities", "limit_turn", "stop_speed", "clearance_direction",
     "avoid_obstacles", "time_estimate", "time_estimates", "sample_trajectory",
     "intercept", "control_step", "twist_from_wheels", "wheels_from_twist",
 ]
@@ -127,7 +131,13 @@ class ControlParams:
                              within arrive_radius; False = paper rule alone
     align_tolerance    rad   heading error accepted as aligned
     arrive_radius      m     position error accepted as arrived
-    slow_radius        m     beyond the paper: linear speed ramp inside it
+    turn_gain          1/s   beyond the paper: eq. 1's turn rate is capped at
+                             turn_gain |alpha| (`limit_turn`); 0 = eq. 1 as is
+    wheel_base         m     L, for the turn rate cap
+    decel              m/s^2 beyond the paper: a stationary target is approached
+                             no faster than the robot can stop from
+                             (`stop_speed`); 0 = full speed until arrival
+    latency            s     loop delay the stopping distance allows for
     dt, horizon        s     time step and horizon of the t* search
     """
 
@@ -138,7 +148,10 @@ class ControlParams:
     final_align: bool = True
     align_tolerance: float = math.radians(5.0)
     arrive_radius: float = 0.01
-    slow_radius: float = 0.15
+    turn_gain: float = 4.0
+    wheel_base: float = 0.10
+    decel: float = 1.5
+    latency: float = 0.1
     dt: float = 1.0 / 30.0
     horizon: float = 3.0
 
@@ -188,6 +201,36 @@ def wheel_velocities_for_direction(phi: float, theta: float, v: float) -> Tuple[
     ca, sa = math.cos(alpha), math.sin(alpha)
     t, r = ca * abs(ca), sa * abs(sa)
     return v * (t - r), v * (t + r)
+
+
+def limit_turn(v_l: float, v_r: float, alpha: float, turn_gain: float,
+               wheel_base: float) -> Tuple[float, float]:
+    """Beyond the paper: cap the turn rate of (v_l, v_r) at turn_gain |alpha|.
+
+    The forward part (v_l + v_r)/2 is kept; the rotation part (v_r - v_l)/2
+    is clipped to +-(L/2) turn_gain |alpha|, so the heading error decays
+    no faster than exp(-turn_gain t) (with 4/s, ~13 % per 30 Hz frame) and
+    a laggy loop no longer overshoots it. Eq. 1's rotation term is always
+    the smaller one for small alpha, so straight driving is unchanged.
+    turn_gain <= 0: unchanged.
+    """
+    if turn_gain <= 0.0:
+        return v_l, v_r
+    fwd, rot = 0.5 * (v_l + v_r), 0.5 * (v_r - v_l)
+    cap = 0.5 * wheel_base * turn_gain * abs(alpha)
+    rot = max(-cap, min(cap, rot))
+    return fwd - rot, fwd + rot
+
+
+def stop_speed(d: float, decel: float, latency: float) -> float:
+    """Beyond the paper: the fastest speed from which the robot still stops within d.
+
+    It keeps going for `latency` s, then brakes at `decel`:
+    d = v latency + v^2 / (2 decel)  ->  v = decel (sqrt(latency^2 + 2 d / decel) - latency).
+    Positive for d > 0, so a robot slowing down this way does arrive.
+    """
+    d = max(d, 0.0)
+    return decel * (math.sqrt(latency * latency + 2.0 * d / decel) - latency)
 
 
 def wheel_velocities(pose: Pose, target_xy: Sequence[float], v: float) -> Tuple[float, float]:
@@ -463,6 +506,7 @@ def _drive(pose, goal, obstacles, params, speed):
     if d <= _EPS:
         return 0.0, 0.0, th1, th2
     v_l, v_r = wheel_velocities_for_direction(pose[2], th2, speed)
+    v_l, v_r = limit_turn(v_l, v_r, wrap_angle(th2 - pose[2]), params.turn_gain, params.wheel_base)
     return v_l, v_r, th1, th2
 
 
@@ -477,7 +521,7 @@ def _control_stationary(pose, target, obstacles, p: ControlParams) -> ControlOut
             return ControlOutput(v_l, v_r, th, th, t_hat, None, "align")
         th1 = clearance_direction(pose, goal, p.c)
         return ControlOutput(0.0, 0.0, th1, th1, t_hat, None, "arrived")
-    speed = p.v_max * min(1.0, d / p.slow_radius) if p.slow_radius > 0 else p.v_max
+    speed = min(p.v_max, stop_speed(d, p.decel, p.latency)) if p.decel > 0 else p.v_max
     v_l, v_r, th1, th2 = _drive(pose, goal, obstacles, p, speed)
     return ControlOutput(v_l, v_r, th1, th2, t_hat, None, "drive")
 
@@ -497,7 +541,7 @@ def control_step(pose: Pose, target, obstacles=(),
     t -> (x, y, theta), or (N, 3) array sampled at params.dt) for which the
     intercept point f(t*) is driven to at the intercept speed (no slow-down,
     no alignment: the robot is meant to cross the point at t*).
-    Stationary: the speed ramps linearly to 0 inside slow_radius; within
+    Stationary: the speed is capped by `stop_speed` (decel, latency); within
     arrive_radius the robot stops ('arrived'), after turning in place to
     theta* when final_align ('align'). With final_align=False the heading at
     arrival is whatever the paper's theta' rule achieved.

@@ -34,9 +34,13 @@ PARAMS = [
           0.0, 1.0),
     Param("final_align", True, "turn in place to theta* at the point (beyond the paper)"),
     Param("arrive_radius", 0.01, "position error accepted as arrived, m", 0.001, 0.5),
-    Param("slow_radius", 0.15, "speed ramps down linearly inside this distance, m", 0.0, 2.0),
+    Param("turn_gain", 4.0, "turn rate cap: at most turn_gain |alpha| rad/s (beyond the paper; 0 = eq. 1 as is), 1/s",
+          0.0, 100.0),
+    Param("decel", 1.5, "braking the stationary approach allows for (beyond the paper; 0 = none), m/s^2",
+          0.0, 20.0),
+    Param("latency", 0.1, "loop delay the stopping distance allows for, s", 0.0, 1.0),
     Param("weights_file", "", "YAML with w_d, w_alpha, w_gamma ('' = share/cmsoccer/config/motion_weights.yaml)"),
-    Param("wheel_base", 0.10, "wheel base used to express wheel speeds as cmd_vel, m", 0.02, 0.5),
+    Param("wheel_base", 0.10, "wheel base L: turn rate cap and wheel speeds -> cmd_vel, m", 0.02, 0.5),
     Param("target_timeout", 0.5, "s of sim time without a new target before stopping (0 = never)", 0.0, 60.0),
     Param("vision_timeout", 0.2, "s without seeing itself before stopping", 0.0, 10.0),
     Param("horizon", 3.0, "horizon of the t* search, s", 0.1, 10.0),
@@ -51,7 +55,8 @@ class MotionControllerNode(Node):
         weights = load_weights(p.weights_file or config_file("motion_weights.yaml"))
         self.params = ControlParams(v_max=p.v_max, c=p.c, obstacle_clearance=p.obstacle_clearance,
                                     weights=weights, final_align=p.final_align, arrive_radius=p.arrive_radius,
-                                    slow_radius=p.slow_radius, horizon=p.horizon)
+                                    turn_gain=p.turn_gain, wheel_base=p.wheel_base, decel=p.decel,
+                                    latency=p.latency, horizon=p.horizon)
         self.target_msg = None
         self.target_rx_ns = None
         self.last_seen_ns = None

@@ -17,11 +17,15 @@
     final_align: true
     # position error accepted as arrived, m [0.001, 0.5]
     arrive_radius: 0.01
-    # speed ramps down linearly inside this distance, m [0.0, 2.0]
-    slow_radius: 0.15
+    # turn rate cap: at most turn_gain |alpha| rad/s (beyond the paper; 0 = eq. 1 as is), 1/s [0.0, 100.0]
+    turn_gain: 4.0
+    # braking the stationary approach allows for (beyond the paper; 0 = none), m/s^2 [0.0, 20.0]
+    decel: 1.5
+    # loop delay the stopping distance allows for, s [0.0, 1.0]
+    latency: 0.1
     # YAML with w_d, w_alpha, w_gamma ('' = share/cmsoccer/config/motion_weights.yaml)
     weights_file: ""
-    # wheel base used to express wheel speeds as cmd_vel, m [0.02, 0.5]
+    # wheel base L: turn rate cap and wheel speeds -> cmd_vel, m [0.02, 0.5]
     wheel_base: 0.1
     # s of sim time without a new target before stopping (0 = never) [0.0, 60.0]
     target_timeout: 0.5

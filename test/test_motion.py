@@ -14,7 +14,9 @@ from cmsoccer_control.motion import (
     clearance_direction,
     control_step,
     intercept,
+    limit_turn,
     sample_trajectory,
+    stop_speed,
     time_estimate,
     time_estimates,
     twist_from_wheels,
@@ -404,11 +406,36 @@ def test_control_step_reasons_and_wrapping():
     assert out.reason == "no_intercept_chase_last" and out.t_star is None
 
 
+def test_stop_speed_stops_within_the_distance():
+    for d in (0.0, 0.01, 0.05, 0.3, 2.0):
+        v = stop_speed(d, 1.5, 0.1)
+        assert v >= 0.0 and v * 0.1 + v * v / (2 * 1.5) == pytest.approx(d)
+    assert stop_speed(0.01, 1.5, 0.1) > 0.0                 # still moving at the arrive radius
+    assert stop_speed(-1.0, 1.5, 0.1) == 0.0
+    assert stop_speed(0.2, 1.5, 0.0) == pytest.approx(math.sqrt(2 * 1.5 * 0.2))   # no latency: v^2 = 2 a d
+
+
 def test_slow_down_near_target():
     p = ControlParams()
     far = control_step((0.0, 0.0, 0.0), (1.0, 0.0, 0.0), (), p)
     near = control_step((0.0, 0.0, 0.0), (0.05, 0.0, 0.0), (), p)
-    assert far.v_l == pytest.approx(1.0) and near.v_l == pytest.approx(0.05 / 0.15)
+    assert far.v_l == pytest.approx(1.0) and far.v_r == pytest.approx(1.0)
+    assert near.v_l == pytest.approx(stop_speed(0.05, p.decel, p.latency)) and near.v_l < 0.3
+    full = control_step((0.0, 0.0, 0.0), (0.05, 0.0, 0.0), (), ControlParams(decel=0.0))
+    assert full.v_l == pytest.approx(1.0)
+
+
+def test_limit_turn_caps_rotation_keeps_forward():
+    # eq. 1 at alpha = 45 deg: t = r = 1/2 -> (0, v): a 20 rad/s turn at 1 m/s, L = 0.1
+    v_l, v_r = wheel_velocities_for_direction(0.0, math.pi / 4, 1.0)
+    a_l, a_r = limit_turn(v_l, v_r, math.pi / 4, 4.0, 0.10)
+    assert 0.5 * (a_l + a_r) == pytest.approx(0.5 * (v_l + v_r))
+    assert (a_r - a_l) / 0.10 == pytest.approx(4.0 * math.pi / 4)          # omega = K |alpha|
+    a_l, a_r = limit_turn(v_r, v_l, -math.pi / 4, 4.0, 0.10)               # mirror: CW
+    assert (a_r - a_l) / 0.10 == pytest.approx(-4.0 * math.pi / 4)
+    assert limit_turn(v_l, v_r, math.pi / 4, 0.0, 0.10) == (v_l, v_r)      # 0 = eq. 1 as is
+    small = wheel_velocities_for_direction(0.0, 0.01, 1.0)                 # small alpha: eq. 1 below the cap
+    assert limit_turn(*small, 0.01, 4.0, 0.10) == pytest.approx(small)
 
 
 def _random_pose(rng):
