@@ -62,7 +62,7 @@ _MIN_SPEED_FRACTION = 1e-3  # intercept speed floor, keeps it in (0, v_max]
 __all__ = [
     "TimeWeights", "InterceptResult", "ControlParams", "ControlOutput",
     "wheel_velocities_for_direction", "wheel_velocities", "limit_turn", "stop_speed", "clearance_direction",
-    "avoid_obstacles", "time_estimate", "time_estimates", "sample_trajectory",
+    "avoid_obstacles", "obstacle_velocities", "lead_obstacles", "time_estimate", "time_estimates", "sample_trajectory",
     "intercept", "control_step", "twist_from_wheels", "wheels_from_twist",
 ]
 
@@ -384,6 +384,46 @@ def avoid_obstacles(pose: Pose, direction: float, obstacles, clearance: float,
     if ccw[2] != cw[2]:
         return ccw[0] if ccw[2] else cw[0]
     return ccw[0] if ccw[1] <= cw[1] else cw[0]
+
+
+def obstacle_velocities(prev_points: np.ndarray, prev_velocities: np.ndarray, points: np.ndarray, dt: float,
+                        gate: float = 0.15, smoothing: float = 0.5) -> np.ndarray:
+    """Beyond the paper: velocities (N, 2) of the obstacles `points` from the previous frame.
+
+    Each point is matched to the nearest previous point; a match farther than
+    `gate` m (or dt <= 0, or no previous points) gives velocity 0. The raw
+    finite difference is smoothed with the matched point's previous velocity:
+    v = (1 - smoothing) raw + smoothing v_prev.
+    """
+    pts = np.asarray(points, dtype=float).reshape(-1, 2)
+    prev = np.asarray(prev_points, dtype=float).reshape(-1, 2)
+    vel = np.zeros_like(pts)
+    if dt <= 0.0 or len(pts) == 0 or len(prev) == 0:
+        return vel
+    prev_v = np.asarray(prev_velocities, dtype=float).reshape(-1, 2)
+    dist = np.linalg.norm(pts[:, None, :] - prev[None, :, :], axis=2)
+    j = np.argmin(dist, axis=1)
+    ok = dist[np.arange(len(pts)), j] <= gate
+    raw = (pts - prev[j]) / dt
+    vel[ok] = (1.0 - smoothing) * raw[ok] + smoothing * prev_v[j][ok]
+    return vel
+
+
+def lead_obstacles(pose: Pose, points: np.ndarray, velocities: np.ndarray, v_max: float, lead: float,
+                   robot_radius: float = ROBOT_RADIUS) -> np.ndarray:
+    """Beyond the paper (3.2 treats obstacles as still): move each obstacle along its velocity.
+
+    An obstacle at distance D is placed where it will be when the robot could
+    reach it, p + v tau with tau = min(lead, max(D - 2 R, 0) / v_max): a robot
+    crossing the field then steers round where the others are going, not
+    where they were. lead = 0 returns the points unchanged.
+    """
+    pts = np.asarray(points, dtype=float).reshape(-1, 2)
+    if lead <= 0.0 or len(pts) == 0:
+        return pts
+    dist = np.hypot(pts[:, 0] - pose[0], pts[:, 1] - pose[1])
+    tau = np.minimum(lead, np.maximum(dist - 2.0 * robot_radius, 0.0) / v_max)
+    return pts + np.asarray(velocities, dtype=float).reshape(-1, 2) * tau[:, None]
 
 
 # ------------------------------------------------------- time estimate

@@ -15,7 +15,8 @@ import numpy as np
 from geometry_msgs.msg import TwistStamped
 from rclpy.node import Node
 
-from cmsoccer_control.motion import ControlParams, control_step, twist_from_wheels
+from cmsoccer_control.motion import (ControlParams, control_step, lead_obstacles, obstacle_velocities,
+                                     twist_from_wheels)
 from cmsoccer_control.weights import load_weights
 from cmsoccer_msgs_py import convert, topics
 from cmsoccer_msgs_py.field import ROBOT_RADIUS, TEAMS, other_team
@@ -43,6 +44,8 @@ PARAMS = [
     Param("wheel_base", 0.10, "wheel base L: turn rate cap and wheel speeds -> cmd_vel, m", 0.02, 0.5),
     Param("target_timeout", 0.5, "s of sim time without a new target before stopping (0 = never)", 0.0, 60.0),
     Param("vision_timeout", 0.2, "s without seeing itself before stopping", 0.0, 10.0),
+    Param("obstacle_lead", 0.5, "s: steer round where other robots will be, up to this far ahead "
+          "(beyond the paper; 0 = still obstacles as in 3.2)", 0.0, 5.0),
     Param("horizon", 3.0, "horizon of the t* search, s", 0.1, 10.0),
 ]
 DESCRIPTION = "CMUnited-98 motion control for one robot: target (x*, y*, theta*) or f(t) -> cmd_vel"
@@ -60,7 +63,9 @@ class MotionControllerNode(Node):
         self.target_msg = None
         self.target_rx_ns = None
         self.last_seen_ns = None
-        self.opponents = np.zeros((0, 2))
+        # (stamp ns, (N, 2) points, (N, 2) velocities) of the newest frame, per team
+        self.opponents = (None, np.zeros((0, 2)), np.zeros((0, 2)))
+        self.mates = (None, np.zeros((0, 2)), np.zeros((0, 2)))
         self.stop_reason = None
         self.last_output = None
         self.pub = self.create_publisher(TwistStamped, "cmd_vel", topics.STATE_QOS)
@@ -76,9 +81,16 @@ class MotionControllerNode(Node):
         self.target_msg = msg
         self.target_rx_ns = self.get_clock().now().nanoseconds
 
+    @staticmethod
+    def _track(prev, ns: int, pts: np.ndarray):
+        """The next (ns, points, velocities) of a team from its previous one."""
+        dt = (ns - prev[0]) / NS if prev[0] is not None else 0.0
+        return ns, pts, obstacle_velocities(prev[1], prev[2], pts, dt)
+
     def on_opponents(self, msg) -> None:
         pts = [(p.position.x, p.position.y) for p in msg.poses]
-        self.opponents = np.array([q for q in pts if all(map(math.isfinite, q))]).reshape(-1, 2)
+        pts = np.array([q for q in pts if all(map(math.isfinite, q))]).reshape(-1, 2)
+        self.opponents = self._track(self.opponents, convert.ns_from_stamp(msg.header.stamp), pts)
 
     def on_frame(self, msg) -> None:
         """One camera frame: compute and publish this robot's command, stamped with the frame."""
@@ -88,6 +100,8 @@ class MotionControllerNode(Node):
             self._stop(ns, f"/vision/{self.p.team} has {len(poses)} poses, no robot {self.p.robot_id}")
             return
         me = poses[self.p.robot_id]
+        mates = np.array([(q.x, q.y) for i, q in enumerate(poses) if i != self.p.robot_id and q.valid]).reshape(-1, 2)
+        self.mates = self._track(self.mates, ns, mates)
         if me.valid:
             self.last_seen_ns = ns
         elif self.last_seen_ns is None or ns - self.last_seen_ns > self.p.vision_timeout * NS:
@@ -110,9 +124,10 @@ class MotionControllerNode(Node):
             self.get_logger().error(f"bad target: {e}; stopping")
             self._stop(ns, "bad target")
             return
-        mates = [(q.x, q.y) for i, q in enumerate(poses) if i != self.p.robot_id and q.valid]
-        obstacles = np.vstack([np.array(mates).reshape(-1, 2), self.opponents])
-        out = control_step(me.as_tuple(), target, obstacles, self.params)
+        pose = me.as_tuple()
+        obstacles = np.vstack([lead_obstacles(pose, pts, vel, self.params.v_max, self.p.obstacle_lead)
+                               for _, pts, vel in (self.mates, self.opponents)])
+        out = control_step(pose, target, obstacles, self.params)
         if self.stop_reason is not None:
             self.get_logger().info(f"moving again ({out.reason})")
             self.stop_reason = None

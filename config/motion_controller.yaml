@@ -31,5 +31,7 @@
     target_timeout: 0.5
     # s without seeing itself before stopping [0.0, 10.0]
     vision_timeout: 0.2
+    # s: steer round where other robots will be, up to this far ahead (beyond the paper; 0 = still obstacles as in 3.2) [0.0, 5.0]
+    obstacle_lead: 0.5
     # horizon of the t* search, s [0.1, 10.0]
     horizon: 3.0

@@ -14,7 +14,9 @@ from cmsoccer_control.motion import (
     clearance_direction,
     control_step,
     intercept,
+    lead_obstacles,
     limit_turn,
+    obstacle_velocities,
     sample_trajectory,
     stop_speed,
     time_estimate,
@@ -486,3 +488,28 @@ def test_kinematic_intercepts_rolling_ball():
             hit = True
             break
     assert hit
+
+
+# ------------------------------------------------------ obstacle lead
+
+def test_obstacle_velocities_match_nearest_and_gate():
+    prev = np.array([[0.0, 0.0], [1.0, 0.0]])
+    now = np.array([[1.0, 0.01], [0.0, 0.03], [5.0, 5.0]])        # reordered, one new far away
+    v = obstacle_velocities(prev, np.zeros((2, 2)), now, 0.1, smoothing=0.0)
+    assert v == pytest.approx(np.array([[0.0, 0.1], [0.0, 0.3], [0.0, 0.0]]))
+    v = obstacle_velocities(prev, np.array([[0.0, 1.3], [0.0, 0.0]]), now, 0.1, smoothing=0.5)
+    assert v[1] == pytest.approx([0.0, 0.8])                        # EMA with the matched velocity
+    assert not obstacle_velocities(np.zeros((0, 2)), np.zeros((0, 2)), now, 0.1).any()
+    assert not obstacle_velocities(prev, np.zeros((2, 2)), now, 0.0).any()
+    assert obstacle_velocities(prev, np.zeros((2, 2)), np.zeros((0, 2)), 0.1).shape == (0, 2)
+
+
+def test_lead_obstacles_moves_along_velocity_by_reach_time():
+    pose = (0.0, 0.0, 0.0)
+    pts = np.array([[0.5, 0.0], [2 * ROBOT_RADIUS, 0.0], [3.0, 0.0]])
+    vel = np.array([[0.0, 1.0], [0.0, 1.0], [0.0, 1.0]])
+    led = lead_obstacles(pose, pts, vel, v_max=1.0, lead=0.5)
+    assert led[0] == pytest.approx([0.5, 0.5 - 2 * ROBOT_RADIUS])  # reach time (D - 2R) / v_max
+    assert led[1] == pytest.approx(pts[1])                         # touching: no lead
+    assert led[2] == pytest.approx([3.0, 0.5])                     # capped at `lead`
+    assert lead_obstacles(pose, pts, vel, 1.0, 0.0) == pytest.approx(pts)
