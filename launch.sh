@@ -5,12 +5,13 @@ set -euo pipefail
 usage() {
   cat <<'USAGE'
 usage: ./launch.sh [--duration S] [--seed N] [--clock realtime|lockstep] [--opponent POLICY]
-                   [--selector S] [--no-record] [--help]
+                   [--selector S] [--no-record] [--bags DIR] [--logs DIR] [--keep-going] [--help]
 
 Starts every node of the graph as its own process (logs per node under
 runs/<UTC time>_<seed>/), plays until --duration sim seconds have passed,
 prints the score and stops everything. Ctrl-C stops all nodes within 5 s.
-Exits non-zero if any node died, naming it.
+Exits non-zero if any node died, naming it. Each node's exact command line is
+written NUL-separated to <run folder>/<node>.cmd (to restart one by hand).
 
   --duration S    sim seconds to play (default 60; 0 = until Ctrl-C)
   --seed N        random seed (default 1)
@@ -18,11 +19,15 @@ Exits non-zero if any node died, naming it.
   --opponent P    none, static, goalie, defenders, chaser, mix (default)
   --selector S    team action selection: paper (default), always_shoot, pass_nearest
   --no-record     do not write a bag
+  --bags DIR      folder for the bag (default bags/)
+  --logs DIR      parent of the run folder (default runs/)
+  --keep-going    a node that dies does not stop the others (fault injection);
+                  still reported at the end, with a non-zero exit
   --help          this text
 USAGE
 }
 
-DURATION=60 SEED=1 CLOCK=realtime OPPONENT=mix RECORD=1 SELECTOR=paper
+DURATION=60 SEED=1 CLOCK=realtime OPPONENT=mix RECORD=1 SELECTOR=paper BAGS="" LOGS="" KEEP_GOING=0
 while [ $# -gt 0 ]; do
   case "$1" in
     --duration) DURATION="$2"; shift 2 ;;
@@ -31,6 +36,9 @@ while [ $# -gt 0 ]; do
     --opponent) OPPONENT="$2"; shift 2 ;;
     --selector) SELECTOR="$2"; shift 2 ;;
     --no-record) RECORD=0; shift ;;
+    --bags) BAGS="$2"; shift 2 ;;
+    --logs) LOGS="$2"; shift 2 ;;
+    --keep-going) KEEP_GOING=1; shift ;;
     -h|--help) usage; exit 0 ;;
     *) echo "launch.sh: unknown option $1" >&2; usage >&2; exit 2 ;;
   esac
@@ -38,8 +46,10 @@ done
 case "$CLOCK" in realtime|lockstep) ;; *) echo "launch.sh: --clock must be realtime or lockstep" >&2; exit 2 ;; esac
 
 source "$(dirname "$0")/scripts/bootstrap.sh"
+BAGS="$(realpath -m "${BAGS:-$ROOT/bags}")" LOGS="$(realpath -m "${LOGS:-$ROOT/runs}")"
 cd "$ROOT"
-RUN="$ROOT/runs/$(date -u +%Y%m%dT%H%M%SZ)_$SEED"
+RUN="$LOGS/$(date -u +%Y%m%dT%H%M%SZ)_$SEED"
+n=1; while [ -e "$RUN" ]; do RUN="$LOGS/$(date -u +%Y%m%dT%H%M%SZ)_${SEED}_$n"; n=$((n + 1)); done
 mkdir -p "$RUN"
 echo "launch.sh: run folder $RUN (ROS_DOMAIN_ID=${ROS_DOMAIN_ID:-0})"
 
@@ -47,15 +57,64 @@ echo "launch.sh: run folder $RUN (ROS_DOMAIN_ID=${ROS_DOMAIN_ID:-0})"
 # ignored (bash ignores it for background jobs otherwise) and Ctrl-C reaches
 # this script alone, which then stops the nodes in order.
 set -m
-declare -A PIDS=()
+declare -A PIDS=() DEAD=()
 ORDER=()
-start() { # start NAME MODULE ARGS...: one node, one process, one log
+DIED=()
+STOPPING=0
+start() { # start NAME MODULE ARGS...: one node, one process, one log, its command line in NAME.cmd
   local name="$1" module="$2"; shift 2
+  printf '%s\0' python -m "$module" --ros-args "$@" >"$RUN/$name.cmd"
   python -m "$module" --ros-args "$@" >"$RUN/$name.log" 2>&1 &
   PIDS[$name]=$!
   ORDER+=("$name")
   echo "launch.sh: started $name (pid ${PIDS[$name]}, log $RUN/$name.log)"
 }
+
+all_pids() { # every node started so far: by name, and any job a signal caught between fork and bookkeeping
+  local n  # (no pipeline here: `jobs` in a pipeline's subshell lists nothing)
+  for n in "${ORDER[@]}"; do echo "${PIDS[$n]}"; done
+  jobs -p
+}
+stop_all() {
+  STOPPING=1
+  local n p alive
+  for p in $(all_pids); do kill -INT "$p" 2>/dev/null || true; done
+  for _ in $(seq 50); do  # up to 5 s for a clean exit
+    alive=0
+    for p in $(all_pids); do kill -0 "$p" 2>/dev/null && alive=1; done
+    [ $alive = 0 ] && return 0  # (a bare return in a trap would return the interrupted wait's 130)
+    sleep 0.1
+  done
+  for n in "${ORDER[@]}"; do
+    if kill -0 "${PIDS[$n]}" 2>/dev/null; then
+      echo "launch.sh: $n did not stop within 5 s: killed" >&2
+      kill -KILL "${PIDS[$n]}" 2>/dev/null || true
+    fi
+  done
+  for p in $(jobs -p); do kill -KILL "$p" 2>/dev/null || true; done
+}
+finish() { # wait for every node, print the score and the bag, exit (non-zero if a node died)
+  trap - INT TERM
+  local n
+  for n in "${ORDER[@]}"; do wait "${PIDS[$n]}" 2>/dev/null || true; done
+  grep -h "final score" "$RUN/sim.log" 2>/dev/null | sed 's/.*duration/launch.sh: duration/' || true
+  if [ $RECORD = 1 ] && [ -f "$RUN/bag_recorder.log" ]; then
+    BAG=$(sed -n 's/.*recording [0-9]* topics to \([^ ]*\.mcap\).*/\1/p' "$RUN/bag_recorder.log" | head -n1)
+    if [ -n "$BAG" ] && [ -f "$BAG" ]; then
+      echo "launch.sh: bag $BAG ($(du -h "$BAG" | cut -f1)); report: python -m cmsoccer_sim.report $BAG"
+    fi
+  fi
+  if [ ${#DIED[@]} -gt 0 ]; then
+    echo "launch.sh: node(s) died: ${DIED[*]} (see their logs in $RUN)" >&2
+    exit 1
+  fi
+  echo "launch.sh: done; logs in $RUN"
+  exit 0
+}
+# Installed before the first node starts: a Ctrl-C during start-up stops the
+# nodes already running (they are in their own process groups: without the
+# trap they would outlive this script, and the recorder's bag stay unfinished).
+trap 'echo; echo "launch.sh: stopping"; stop_all; finish' INT TERM
 
 # The graph: one process per node, every node but the sim on sim time. The
 # sim starts last, after the others had time to discover each other, so no
@@ -63,7 +122,7 @@ start() { # start NAME MODULE ARGS...: one node, one process, one log
 ST=(-p use_sim_time:=true)
 if [ $RECORD = 1 ]; then
   start bag_recorder cmsoccer_control.bag_recorder_node --params-file config/bag_recorder.yaml "${ST[@]}" \
-    -p folder:="$ROOT/bags" -p seed:="$SEED"
+    -p folder:="$BAGS" -p seed:="$SEED"
 fi
 start vision_tracker cmsoccer_control.vision_tracker_node --params-file config/vision_tracker.yaml "${ST[@]}"
 start ball_filter cmsoccer_control.ball_filter_node --params-file config/ball_filter.yaml "${ST[@]}"
@@ -73,59 +132,28 @@ for i in 0 1 2 3 4; do
 done
 start team cmsoccer_control.team_node --params-file config/team.yaml "${ST[@]}" -p selector:="$SELECTOR"
 start radio_bridge cmsoccer_control.radio_bridge_node --params-file config/radio_bridge.yaml "${ST[@]}"
-sleep 2
+sleep 2 & wait $!  # `wait` returns at once on a signal (a foreground sleep would delay the trap)
 start sim cmsoccer_sim.sim_node --params-file config/sim.yaml \
   -p duration:="$DURATION" -p seed:="$SEED" -p clock:="$CLOCK" -p opponent:="$OPPONENT" -p start_delay:=1.0
 
-STOPPING=0
-stop_all() {
-  STOPPING=1
-  local n
-  for n in "${ORDER[@]}"; do kill -INT "${PIDS[$n]}" 2>/dev/null || true; done
-  for _ in $(seq 50); do  # up to 5 s for a clean exit
-    local alive=0
-    for n in "${ORDER[@]}"; do kill -0 "${PIDS[$n]}" 2>/dev/null && alive=1; done
-    [ $alive = 0 ] && return
-    sleep 0.1
-  done
-  for n in "${ORDER[@]}"; do
-    if kill -0 "${PIDS[$n]}" 2>/dev/null; then
-      echo "launch.sh: $n did not stop within 5 s: killed" >&2
-      kill -KILL "${PIDS[$n]}" 2>/dev/null || true
-    fi
-  done
-}
-trap 'echo; echo "launch.sh: stopping"; stop_all' INT TERM
-
-DIED=()
-# Wait for the sim to finish (duration reached) or for anything to die.
+# Wait for the sim to finish (duration reached) or for any node to die; with
+# --keep-going only the sim ending (or a signal) stops the graph.
 while [ $STOPPING = 0 ]; do
   if ! kill -0 "${PIDS[sim]}" 2>/dev/null; then break; fi
   for n in "${ORDER[@]}"; do
-    if ! kill -0 "${PIDS[$n]}" 2>/dev/null; then DIED+=("$n"); fi
+    if [ -z "${DEAD[$n]:-}" ] && ! kill -0 "${PIDS[$n]}" 2>/dev/null; then
+      DEAD[$n]=1; DIED+=("$n")
+      [ $KEEP_GOING = 1 ] && echo "launch.sh: $n died (--keep-going: the others keep running)" >&2
+    fi
   done
-  [ ${#DIED[@]} -gt 0 ] && break
+  [ ${#DIED[@]} -gt 0 ] && [ $KEEP_GOING = 0 ] && break
   sleep 0.2
 done
 if [ $STOPPING = 0 ]; then
-  if [ ${#DIED[@]} -eq 0 ]; then  # the sim ended: its duration, or a crash
+  if [ ${#DIED[@]} -eq 0 ] || [ $KEEP_GOING = 1 ]; then  # the sim ended: its duration, or a crash
     sim_rc=0; wait "${PIDS[sim]}" 2>/dev/null || sim_rc=$?
     [ $sim_rc -ne 0 ] && DIED+=("sim (exit $sim_rc)")
   fi
   stop_all
 fi
-trap - INT TERM
-for n in "${ORDER[@]}"; do wait "${PIDS[$n]}" 2>/dev/null || true; done
-
-grep -h "final score" "$RUN/sim.log" | sed 's/.*duration/launch.sh: duration/' || true
-if [ $RECORD = 1 ]; then
-  BAG=$(sed -n 's/.*recording [0-9]* topics to \([^ ]*\.mcap\).*/\1/p' "$RUN/bag_recorder.log" | head -n1)
-  if [ -n "$BAG" ] && [ -f "$BAG" ]; then
-    echo "launch.sh: bag $BAG ($(du -h "$BAG" | cut -f1)); report: python -m cmsoccer_sim.report $BAG"
-  fi
-fi
-if [ ${#DIED[@]} -gt 0 ]; then
-  echo "launch.sh: node(s) died: ${DIED[*]} (see their logs in $RUN)" >&2
-  exit 1
-fi
-echo "launch.sh: done; logs in $RUN"
+finish
