@@ -283,12 +283,12 @@ def draw_fig5(runs: Iterable[Run], out: Path) -> Path:
         draw_ball(ax, bt[0], run.t, bt, label="ball path", t_end=t_end)
         draw_ball(ax, bt[int(np.argmin(np.abs(run.t - t_end)))], colour="gold")
         ax.annotate("ball at t = 0", bt[0], xytext=(5, 8), textcoords="offset points", fontsize=7)
-        if t_star is not None:
+        if t_star is not None and t_star <= run.t[-1] + 1e-9:   # the run's truth reaches t*
             ax.plot(*bt[int(np.argmin(np.abs(run.t - t_star)))], "+", color="k", ms=10,
                     label=f"ball at t* = {t_star:.2f} s (true)")
-            if run is inter and run.info.get("target0") is not None:
-                ax.plot(run.info["target0"][0], run.info["target0"][1], "x", color="tab:green", ms=9,
-                        label="f(t*) predicted at t = 0 (intercept target)")
+        if run is inter and t_star is not None and run.info.get("target0") is not None:
+            ax.plot(run.info["target0"][0], run.info["target0"][1], "x", color="tab:green", ms=9,
+                    label="f(t*) predicted at t = 0 (intercept target)")
         ax.legend(fontsize=7, loc="lower left")
     return _save(fig, out)
 
