@@ -1,0 +1,191 @@
+"""Faults on the whole graph in one in-process executor, lockstep, judged in sim time.
+
+The real nodes (sim, vision_tracker, ball_filter, team, five
+motion_controllers, radio_bridge) play the default match; a probe node decodes
+/radio/tx and keeps every cmd_vel, /vision/yellow stamp and truth pose. A
+node's death is its removal from the executor and destroy_node (its
+subscriptions and publishers leave the graph at once; a killed process, which
+DDS notices only later, is bench/faults.py's job). Every limit is in sim time
+(packet stamps), never wall time.
+"""
+from __future__ import annotations
+
+import numpy as np
+from geometry_msgs.msg import PoseArray, TwistStamped
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from std_msgs.msg import UInt8MultiArray
+
+from cmsoccer_control.ball_filter_node import BallFilterNode
+from cmsoccer_control.motion import wheels_from_twist
+from cmsoccer_control.motion_controller_node import MotionControllerNode
+from cmsoccer_control.radio_bridge_node import RadioBridgeNode
+from cmsoccer_control.team_node import TeamNode
+from cmsoccer_control.vision_tracker_node import VisionTrackerNode
+from cmsoccer_msgs_py import convert, radio, topics
+from cmsoccer_sim.sim_node import SimNode
+
+NS = convert.NS
+ST = [Parameter("use_sim_time", value=True)]
+WATCHDOG = 0.1        # radio_bridge's default `watchdog`, s
+VISION_TIMEOUT = 0.2  # motion_controller's default `vision_timeout`, s
+MOVING = 0.05         # a wheel command faster than this (m/s) counts as driving
+
+
+class Probe(Node):
+    def __init__(self, ctx):
+        super().__init__("fault_probe", context=ctx)
+        self.packets: list[radio.RadioPacket] = []
+        self.cmds = {i: {} for i in range(5)}      # robot -> stamp -> (v_l, v_r) as the bridge computes them
+        self.frames: list[int] = []                 # /vision/yellow stamps
+        self.truth: list[tuple[int, np.ndarray]] = []
+        self.create_subscription(UInt8MultiArray, topics.RADIO_TX.name, self.on_radio, topics.RADIO_TX.qos)
+        for i in range(5):
+            t = topics.robot_cmd_vel("yellow", i)
+            self.create_subscription(TwistStamped, t.name, lambda m, i=i: self.on_cmd(i, m), t.qos)
+        v = topics.vision_team("yellow")
+        self.create_subscription(PoseArray, v.name, lambda m: self.frames.append(convert.ns_from_stamp(m.header.stamp)),
+                                 v.qos)
+        t = topics.truth_team("yellow")
+        self.create_subscription(PoseArray, t.name, self.on_truth, t.qos)
+
+    def on_radio(self, msg):
+        pkt, why = radio.decode(bytes(msg.data))
+        assert why is None, why
+        self.packets.append(pkt)
+
+    def on_cmd(self, i, msg):
+        self.cmds[i][convert.ns_from_stamp(msg.header.stamp)] = wheels_from_twist(msg.twist.linear.x,
+                                                                                 msg.twist.angular.z, 0.10)
+
+    def on_truth(self, msg):
+        self.truth.append((convert.ns_from_stamp(msg.header.stamp),
+                           np.array([(p.position.x, p.position.y) for p in msg.poses])))
+
+    def full(self, after_ns=-1, before_ns=None):
+        return [p for p in self.packets if not p.ack_only and p.stamp_ns > after_ns
+                and (before_ns is None or p.stamp_ns < before_ns)]
+
+    def at_rest_by(self, robot, t0_ns, t1_ns, window_ns=NS // 10, tol=0.002):
+        """The first truth stamp in [t0, t1] from which the robot moves less than `tol` m in
+        `window_ns` (0.02 m/s), or None. (Only the first stop counts: a team-mate may push it later.)"""
+        for k, (s, p) in enumerate(self.truth):
+            if t0_ns <= s <= t1_ns:
+                later = next(((s2, p2) for s2, p2 in self.truth[k:] if s2 >= s + window_ns), None)
+                if later is not None and np.linalg.norm(later[1][robot] - p[robot]) < tol:
+                    return s
+        return None
+
+
+def controller(ctx, i):
+    return MotionControllerNode(context=ctx, namespace=f"/yellow/robot_{i}",
+                                parameter_overrides=ST + [Parameter("robot_id", value=i)])
+
+
+def start_graph(executor, spin, ctx, lockstep_timeout=0.5):
+    sim = SimNode(context=ctx, parameter_overrides=[Parameter("clock", value="lockstep"), Parameter("seed", value=1),
+                                                    Parameter("start_delay", value=0.05),
+                                                    Parameter("lockstep_timeout", value=lockstep_timeout)])
+    g = {"sim": sim, "vision": VisionTrackerNode(context=ctx, parameter_overrides=ST),
+         "ball_filter": BallFilterNode(context=ctx, parameter_overrides=ST),
+         "team": TeamNode(context=ctx, parameter_overrides=ST),
+         "bridge": RadioBridgeNode(context=ctx, parameter_overrides=ST), "probe": Probe(ctx)}
+    g.update({f"mc{i}": controller(ctx, i) for i in range(5)})
+    for node in g.values():
+        executor.add_node(node)
+    return g
+
+
+def run_until(spin, g, t):
+    """Spin until sim time t, and until the probe has the truth of that frame."""
+    probe, ns = g["probe"], round(t * NS)
+    assert spin(lambda: g["sim"].sim_ns >= ns and probe.truth and probe.truth[-1][0] >= ns, timeout=120.0), \
+        f"sim stuck at {g['sim'].sim_ns / NS} s"
+
+
+def kill(executor, g, name):
+    node = g.pop(name)
+    executor.remove_node(node)
+    node.destroy_node()
+
+
+def stop_of(packets, robots):
+    """The first packet in which every one of `robots` is commanded (0, 0)."""
+    return next((p for p in packets if all((p.commands[i].v_left, p.commands[i].v_right) == (0.0, 0.0)
+                                           for i in robots)), None)
+
+
+def own_command(probe, pkt, i):
+    """True if robot i's command in pkt is one its controller sent for a frame at most the bridge's
+    staleness limit (watchdog - 1/rate) older than the packet: a live command, no watchdog stop."""
+    c = pkt.commands[i]
+    return any(pkt.stamp_ns - round((WATCHDOG - 0.05) * NS) <= s <= pkt.stamp_ns
+               and abs(c.v_left - v[0]) < 2e-3 and abs(c.v_right - v[1]) < 2e-3 for s, v in probe.cmds[i].items())
+
+
+def test_killed_controller_is_stopped_by_the_watchdog_and_resumes_when_restarted(executor, spin, ros_context):
+    g = start_graph(executor, spin, ros_context)
+    probe, bridge = g["probe"], g["bridge"]
+    run_until(spin, g, 1.5)
+    last = probe.full()[-1]
+    speeds = {c.robot_id: max(abs(c.v_left), abs(c.v_right)) for c in last.commands if c.robot_id != 0}
+    victim = max(speeds, key=speeds.get)
+    assert speeds[victim] > MOVING, f"no field player drives at 1.5 s: {speeds}"
+    others = [i for i in range(5) if i != victim]
+
+    kill(executor, g, f"mc{victim}")
+    t_kill = g["sim"].sim_ns
+    run_until(spin, g, t_kill / NS + 1.0)
+    t_last = bridge.latest[victim].stamp_ns      # the last command the bridge got from it (some were in flight)
+    assert t_last <= t_kill
+    down = probe.full(after_ns=t_last)
+    stop = stop_of(down, [victim])
+    assert stop is not None, "the dead controller's robot was never stopped"
+    assert stop.stamp_ns - t_last <= WATCHDOG * NS, (stop.stamp_ns - t_last) / NS
+    assert all(stop_of([p], [victim]) for p in down if p.stamp_ns >= stop.stamp_ns)   # and stays stopped
+    # The others kept playing: each packet carries their own answer to that frame, and they drive.
+    assert all(own_command(probe, p, i) for p in down for i in others)
+    assert any(max(abs(p.commands[i].v_left), abs(p.commands[i].v_right)) > MOVING for p in down for i in others)
+    # The robot comes to rest (a stop from 1 m/s takes 0.33 s at the wheels' 3 m/s^2).
+    assert probe.at_rest_by(victim, stop.stamp_ns, stop.stamp_ns + NS // 2) is not None
+
+    g[f"mc{victim}"] = restarted = controller(ros_context, victim)
+    executor.add_node(restarted)
+    t_restart = g["sim"].sim_ns
+    run_until(spin, g, t_restart / NS + 1.5)
+    back = [p for p in probe.full(after_ns=t_restart) if own_command(probe, p, victim)]
+    assert back, "the restarted controller's commands never reached the radio"
+    assert any(max(abs(p.commands[victim].v_left), abs(p.commands[victim].v_right)) > MOVING for p in back)
+    assert all(own_command(probe, p, i) for p in probe.full(after_ns=back[0].stamp_ns) for i in range(5))
+
+
+def test_killed_vision_stops_every_robot_within_the_vision_timeout_and_play_resumes(executor, spin, ros_context):
+    # With nothing answering the frames while vision is down, lockstep advances on its timeout: keep it short.
+    g = start_graph(executor, spin, ros_context, lockstep_timeout=0.05)
+    probe = g["probe"]
+    run_until(spin, g, 1.5)
+    moving = [c.robot_id for c in probe.full()[-1].commands if max(abs(c.v_left), abs(c.v_right)) > MOVING]
+    assert len(moving) >= 2, moving
+
+    kill(executor, g, "vision")
+    t_kill = g["sim"].sim_ns
+    run_until(spin, g, t_kill / NS + 1.0)
+    t_last = max(probe.frames)                   # the last frame vision published (some were in flight)
+    assert t_last <= t_kill                      # none while it is dead
+    down = [p for p in probe.packets if p.stamp_ns > t_last and not p.ack_only]
+    stop = stop_of(down, range(5))
+    assert stop is not None, "no packet stopped the robots after vision died"
+    assert stop.stamp_ns - t_last <= VISION_TIMEOUT * NS, (stop.stamp_ns - t_last) / NS
+    assert all(stop_of([p], range(5)) for p in down if p.stamp_ns >= stop.stamp_ns)
+    for i in moving:
+        assert probe.at_rest_by(i, stop.stamp_ns, stop.stamp_ns + NS // 2) is not None, i
+
+    g["vision"] = VisionTrackerNode(context=ros_context, parameter_overrides=ST)
+    executor.add_node(g["vision"])
+    t_restart = g["sim"].sim_ns
+    assert spin(lambda: probe.frames[-1] > t_restart, timeout=60.0), "no frames from the restarted tracker"
+    first = probe.frames[-1]
+    run_until(spin, g, first / NS + 1.5)
+    resumed = probe.full(after_ns=first)
+    assert resumed and all(own_command(probe, p, i) for p in resumed for i in range(5))
+    assert sum(max(abs(c.v_left), abs(c.v_right)) > MOVING for c in resumed[-1].commands) >= 2
