@@ -5,6 +5,31 @@ Clocks:
 - lockstep: after camera frame k the sim advances only when the radio packet
   answering frame k (its stamp) has arrived, or after lockstep_timeout of wall
   time, which is counted and reported in /game/state.
+
+Faults (`preset` ideal | realistic, or each parameter on its own; seeded by
+`seed`, so lockstep runs stay reproducible): the pure parts are
+cmsoccer_sim/faults.py.
+- camera_noise_xy / camera_noise_phi: each frame is rendered with every robot
+  (and the ball) displaced by Gaussian noise, on visual-only copies of the
+  bodies: physics never moves.
+- ball_missing: the fraction of frames rendered without the ball.
+- camera_drop: the fraction of frames not published (no image, no
+  camera_info; /clock, truth and /game/state still are). Lockstep does not
+  wait for an answer to a frame nobody saw: it goes straight on to the next.
+- radio_drop: the fraction of radio packets lost (ACK_ONLY packets, which are
+  no transmission, are never lost).
+- camera_delay: on the real system a frame exposed at t reaches vision at
+  t + camera_delay; the command made from it reaches the wheels at
+  t + camera_delay + processing + radio latency. Here every frame is
+  published at its exposure time (stamp = exposure time = /clock) and the
+  delay is added where a radio packet's wheel speeds take effect: at
+  arrival + radio_latency + camera_delay. The loop delay from exposure to the
+  wheels is then the real one in both clocks (realtime: processing takes the
+  wall time it takes; lockstep: it takes no sim time, the sim waits). The
+  other way, publishing each image camera_delay late (rendering a state that
+  old), would stop lockstep mid-frame and make every stamp older than /clock;
+  the only thing it adds is that age, seen by nodes that compare a frame's
+  stamp with the clock.
 """
 from __future__ import annotations
 
@@ -25,13 +50,14 @@ from cmsoccer_msgs_py.field import ROBOTS_PER_TEAM, TEAMS, other_team
 from cmsoccer_msgs_py.params import Param, declare_all
 from cmsoccer_msgs_py.runner import run
 from cmsoccer_msgs_py.types import BallState, Pose2D
-from cmsoccer_sim import opponents, referee
+from cmsoccer_sim import faults, opponents, referee
 from cmsoccer_sim.world import World, WorldParams
 
 NS = convert.NS
 
 PARAMS = [
-    Param("seed", 0, "random seed (radio drops; same seed and inputs give the same lockstep run)", 0, 2**31 - 1),
+    Param("seed", 0, "random seed (radio drops, camera faults; same seed and inputs give the same lockstep run)",
+          0, 2**31 - 1),
     Param("clock", "realtime", "realtime: sim time follows the wall clock; lockstep: wait for the radio",
           choices=("realtime", "lockstep")),
     Param("real_time_factor", 1.0, "sim seconds per wall second in realtime mode", 0.1, 10.0),
@@ -48,7 +74,19 @@ PARAMS = [
           choices=opponents.POLICIES),
     Param("opponent_speed", 0.6, "top wheel speed of scripted opponents, m/s", 0.0, 2.0),
     Param("radio_latency", 0.015, "s from packet arrival to wheels", 0.0, 0.5),
-    Param("radio_drop", 0.0, "fraction of radio packets lost", 0.0, 1.0),
+    Param("radio_drop", 0.0, "fraction of radio packets lost (0 = the preset's)", 0.0, 1.0),
+    Param("preset", "ideal", "fault preset: ideal (none), or realistic (ER-Force's: noise 1.5 mm and 0.01 rad, "
+          "ball missing 5 %, radio_drop 3 %, camera_delay 35 ms); it sets each fault parameter left at 0",
+          choices=tuple(faults.PRESETS)),
+    Param("camera_noise_xy", 0.0, "std of the Gaussian displacement of each rendered robot and ball per axis, "
+          "m (0 = the preset's)", 0.0, 0.05),
+    Param("camera_noise_phi", 0.0, "std of the Gaussian heading displacement of each rendered robot, rad "
+          "(0 = the preset's)", 0.0, 0.5),
+    Param("ball_missing", 0.0, "fraction of frames rendered without the ball (0 = the preset's)", 0.0, 1.0),
+    Param("camera_drop", 0.0, "fraction of camera frames not published; lockstep does not wait for them "
+          "(0 = the preset's)", 0.0, 0.9),
+    Param("camera_delay", 0.0, "s from a frame's exposure to its arrival at vision, added to the delay of every "
+          "radio command (0 = the preset's)", 0.0, 0.5),
     Param("wheel_base", 0.10, "distance between the wheels, m", 0.02, 0.3),
     Param("max_wheel_speed", 1.0, "wheel speed limit, m/s; faster commands are rejected", 0.1, 5.0),
     Param("max_wheel_accel", 3.0, "wheel acceleration limit, m/s^2", 0.1, 50.0),
@@ -69,9 +107,14 @@ class SimNode(Node):
         # The sim is the clock: it never runs on sim time itself.
         overrides = list(kwargs.pop("parameter_overrides", [])) + [Parameter("use_sim_time", value=False)]
         super().__init__("sim", parameter_overrides=overrides, **kwargs)
+        self._apply_preset()
         self.p = declare_all(self, PARAMS)
         p = self.p
-        self.rng = np.random.default_rng(p.seed)
+        self.rng = np.random.default_rng(p.seed)  # radio drops
+        self.camera_rng = np.random.default_rng([p.seed, 1])  # camera faults: a stream of their own
+        self.camera_faults = faults.CameraFaults(noise_xy=p.camera_noise_xy, noise_phi=p.camera_noise_phi,
+                                                 ball_missing=p.ball_missing, drop=p.camera_drop)
+        self.command_delay_ns = round((p.radio_latency + p.camera_delay) * NS)
         self.team, self.opp = p.team, other_team(p.team)
         patterned = (p.team,) if p.opponent != "radio" else TEAMS
         self.world = World(WorldParams(
@@ -117,6 +160,25 @@ class SimNode(Node):
         self.get_logger().info(
             f"{p.clock} clock, {p.camera_width}x{p.camera_height} camera at {p.frame_rate:g} Hz, "
             f"our team {self.team}, opponent '{p.opponent}', seed {p.seed}")
+        active = {k: getattr(p, k) for k in faults.IDEAL if getattr(p, k) != faults.IDEAL[k]}
+        if active:
+            self.get_logger().info(f"faults (preset {p.preset}): "
+                                   + ", ".join(f"{k} {v:g}" for k, v in active.items()))
+
+    def _apply_preset(self) -> None:
+        """Give each fault parameter left at its ideal default the preset's value, before declaring them.
+
+        Done on the overrides, so that the declared (read-only) parameters show
+        the values in effect. A bad preset name is left for declare_all to refuse.
+        """
+        over = self._parameter_overrides
+        preset = over["preset"].value if "preset" in over else "ideal"
+        if preset not in faults.PRESETS:
+            return
+        given = {k: over[k].value for k in faults.IDEAL if k in over}
+        for k, v in faults.apply_preset(preset, given).items():
+            if k not in given or v != given[k]:
+                over[k] = Parameter(k, value=float(v))
 
     def _pub(self, topic):
         return self.create_publisher(topic.type, topic.name, topic.qos)
@@ -172,12 +234,12 @@ class SimNode(Node):
             self.stats["radio_dropped"] += 1
         else:
             self.stats["radio_packets"] += 1
-            self.pending.append((self.sim_ns + round(self.p.radio_latency * NS), team, pkt.commands))
+            self.pending.append((self.sim_ns + self.command_delay_ns, team, pkt.commands))
         if self.awaiting.get(team) == pkt.stamp_ns:
             del self.awaiting[team]
             if not self.awaiting and self.p.clock == "lockstep":
                 self._timeout_timer.cancel()
-                self._advance_frame()
+                self._lockstep_next()
 
     def _apply_due(self) -> None:
         while self.pending and self.pending[0][0] <= self.sim_ns:
@@ -196,34 +258,39 @@ class SimNode(Node):
                     self.world.set_wheels(team, c.robot_id, c.v_left, c.v_right)
 
     # --- stepping -------------------------------------------------------------------------------
-    def _advance_frame(self) -> None:
-        """Physics for one camera period, then the frame and everything stamped with it."""
+    def _advance_frame(self) -> bool:
+        """Physics for one camera period, then the frame and everything stamped with it.
+
+        True if the camera frame was published (not dropped, not done).
+        """
         if self.done.done():
-            return
+            return False
         self._opponent_commands()
         if self.ref.phase != referee.RUNNING:
             for team, i in self.world.robots:
                 self.world.set_wheels(team, i, 0.0, 0.0)
-        for _ in range(self.steps_per_frame):
+        first = self.frame * self.steps_per_frame
+        for j in range(1, self.steps_per_frame + 1):
             self._apply_due()
             self.world.step()
-            self.sim_ns += NS // self.physics_hz
-        self.sim_ns = (self.frame + 1) * self.steps_per_frame * NS // self.physics_hz  # exact, no drift
+            self.sim_ns = (first + j) * NS // self.physics_hz  # exact, no drift
         self.frame += 1
         self._referee(self.sim_ns / NS)
-        self._publish_frame()
+        published = self._publish_frame()
         if self.p.duration > 0 and self.sim_ns >= self.p.duration * NS:
             self.get_logger().info(
                 f"duration {self.p.duration:g} s reached: final score yellow {self.ref.score['yellow']} - "
                 f"blue {self.ref.score['blue']}; lockstep timeouts {self.stats['lockstep_timeouts']}")
             self.done.set_result(True)
-            return
-        if self.p.clock == "lockstep":
-            self.awaiting = {t: self.sim_ns for t in self.radio_teams}
-            self._timeout_timer.reset()
+            return False
+        return published
 
-    def _publish_frame(self) -> None:
+    def _publish_frame(self) -> bool:
+        """/clock, truth, /game/state and (unless the camera drops it) the frame; True if it was published."""
         ns = self.sim_ns
+        f = faults.draw_frame(self.camera_rng, len(self.world.robots), self.camera_faults)
+        self.stats["camera_dropped" if f.dropped else "camera_frames"] += 1
+        self.stats["ball_hidden"] += f.ball_hidden and not f.dropped
         self.pub_clock.publish(ClockMsg(clock=convert.stamp_from_ns(ns)))
         if self.p.publish_truth:
             for team in TEAMS:
@@ -231,8 +298,26 @@ class SimNode(Node):
                 self.pub_truth[team].publish(convert.pose_array(ns, poses))
             self.pub_ball.publish(convert.odometry_from_ball(ns, BallState(*self.world.ball_state())))
         self.pub_game.publish(self.game_state())
+        if f.dropped:
+            return False
+        robots, ball = self.world.scene()
+        robots = faults.displace(robots, f.robot_offsets)
+        ball = faults.displace(ball, f.ball_offset)[0]
         self.pub_info.publish(convert.camera_info_from_model(ns, self.world.camera))
-        self.pub_image.publish(convert.image_from_rgb(ns, self.world.render()))
+        self.pub_image.publish(convert.image_from_rgb(ns, self.world.render(robots, ball,
+                                                                            show_ball=not f.ball_hidden)))
+        return True
+
+    def _lockstep_next(self) -> None:
+        """Advance to the next published frame and wait for its answer (a dropped frame has none)."""
+        while not self.done.done():
+            if self._advance_frame():
+                self._await_answer()
+                return
+
+    def _await_answer(self) -> None:
+        self.awaiting = {t: self.sim_ns for t in self.radio_teams}
+        self._timeout_timer.reset()
 
     def game_state(self):
         values = {"phase": self.ref.phase, "score_yellow": self.ref.score["yellow"],
@@ -240,7 +325,7 @@ class SimNode(Node):
                   "frame": self.frame, "clock": self.p.clock,
                   "lockstep_timeouts": self.stats["lockstep_timeouts"]}
         for k in ("radio_packets", "radio_acks", "radio_dropped", "radio_rejected", "radio_bad_fields",
-                  "unsticks", "realtime_overruns"):
+                  "unsticks", "realtime_overruns", "camera_frames", "camera_dropped", "ball_hidden"):
             values[k] = self.stats[k]
         if self.p.clock == "realtime":  # lets a latency probe map stamps to CLOCK_MONOTONIC
             values["monotonic_at_sim_zero"] = f"{self._wall_start:.6f}"
@@ -258,9 +343,10 @@ class SimNode(Node):
         if not matched:
             self.get_logger().warning("lockstep: starting without a radio publisher or camera subscriber")
         self._start_timer.cancel()
-        self._publish_frame()  # frame 0 at t = 0
-        self.awaiting = {t: 0 for t in self.radio_teams}
-        self._timeout_timer.reset()
+        if self._publish_frame():  # frame 0 at t = 0
+            self._await_answer()
+        else:
+            self._lockstep_next()
 
     def _on_lockstep_timeout(self) -> None:
         self._timeout_timer.cancel()
@@ -271,7 +357,7 @@ class SimNode(Node):
                 f"{self.p.lockstep_timeout:g} s (timeouts so far {self.stats['lockstep_timeouts']})",
                 throttle_duration_sec=5.0)
             self.awaiting = {}
-        self._advance_frame()
+        self._lockstep_next()
 
     def _on_realtime_tick(self) -> None:
         if time.monotonic() < self._wall_start:

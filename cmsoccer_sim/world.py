@@ -7,6 +7,11 @@ acceleration limit; the wheels push the body with a traction force limited by
 friction (mu m g), so robots accelerate realistically, collide and push each
 other and the ball. There is no local feedback on the robot: a command holds
 until the next one.
+
+The camera never sees the physics bodies: every robot and the ball have a
+visual-only copy (no collision shape, no mass) that render() places where the
+sim says, by default exactly on its body. The sim's camera faults (noise, a
+missing ball) move only these copies, so physics is never touched.
 """
 from __future__ import annotations
 
@@ -58,6 +63,7 @@ class Robot:
     robot_id: int
     cmd: np.ndarray = field(default_factory=lambda: np.zeros(2))     # commanded (v_l, v_r)
     wheels: np.ndarray = field(default_factory=lambda: np.zeros(2))  # actual (v_l, v_r)
+    visual: int = -1  # the visual-only copy the camera sees
 
 
 def _rgba(rgb, a=1.0):
@@ -74,12 +80,20 @@ class World:
         self.pb.setTimeStep(params.physics_dt)
         self.pb.setPhysicsEngineParameter(deterministicOverlappingPairs=1)
         self.time = 0.0
+        # A visual the camera cannot see (far beyond the far plane): a body without
+        # a visual shape would be drawn from its collision shape.
+        self._unseen = self.pb.createVisualShape(p.GEOM_BOX, halfExtents=[0.001] * 3,
+                                                 visualFramePosition=[0, 0, -50])
         self._build_field()
         self.robots: dict[tuple[str, int], Robot] = {}
         for team in TEAMS:
             for i in range(ROBOTS_PER_TEAM):
                 self.robots[(team, i)] = self._make_robot(team, i)
         self.ball = self._make_ball()
+        # The visual-only copies, created after every physics body (whose ids stay as before).
+        for r in self.robots.values():
+            r.visual = self._robot_body(r.team, r.robot_id, visual_only=True)
+        self.ball_visual = self._ball_body(visual_only=True)
         # TinyRenderer's principal point, measured on rendered frames (320x180,
         # 480x270, 481x271): (w/2, h/2 - 1), half a pixel off the image centre
         # in both axes. CameraInfo carries this, so vision maps pixels exactly.
@@ -129,31 +143,44 @@ class World:
             self._box([t / 2, GOAL_WIDTH / 2 + t, h / 2], [sx * (HALF_LENGTH + GOAL_DEPTH + t / 2), 0, h / 2],
                       markers.GOAL_RGB, restitution=self.params.ball_restitution)
 
-    def _make_robot(self, team: str, robot_id: int) -> Robot:
+    def _robot_body(self, team: str, robot_id: int, visual_only: bool) -> int:
+        """A robot's physics body (collision shape, mass, no visible parts) or its visual-only copy.
+
+        Both have the same links (the markers), so that their poses mean the same.
+        """
         pb, prm = self.pb, self.params
         body_h = ROBOT_HEIGHT - markers.MARKER_THICKNESS
-        col = pb.createCollisionShape(p.GEOM_CYLINDER, radius=ROBOT_RADIUS, height=body_h)
-        vis = pb.createVisualShape(p.GEOM_CYLINDER, radius=ROBOT_RADIUS, length=body_h,
-                                   rgbaColor=_rgba(markers.TOP_RGB))
         top_z = body_h / 2 + markers.MARKER_THICKNESS / 2  # marker centre, relative to the body centre
-        link_vis = [pb.createVisualShape(p.GEOM_CYLINDER, radius=markers.TEAM_DOT_RADIUS,
-                                         length=markers.MARKER_THICKNESS,
-                                         rgbaColor=_rgba(markers.TEAM_RGB[team]))]
         link_pos = [[0, 0, top_z]]
         if team in prm.patterned_teams:
-            link_vis.append(pb.createVisualShape(
-                p.GEOM_BOX, halfExtents=[markers.BAR_WIDTH / 2, markers.BAR_LENGTH / 2,
-                                         markers.MARKER_THICKNESS / 2],
-                rgbaColor=_rgba(markers.ID_RGB[robot_id])))
             link_pos.append([markers.BAR_OFFSET, 0, top_z])
-        n = len(link_vis)
-        body = pb.createMultiBody(
-            baseMass=prm.robot_mass, baseCollisionShapeIndex=col, baseVisualShapeIndex=vis,
+        n = len(link_pos)
+        if visual_only:
+            col, mass = -1, 0.0
+            vis = pb.createVisualShape(p.GEOM_CYLINDER, radius=ROBOT_RADIUS, length=body_h,
+                                       rgbaColor=_rgba(markers.TOP_RGB))
+            link_vis = [pb.createVisualShape(p.GEOM_CYLINDER, radius=markers.TEAM_DOT_RADIUS,
+                                             length=markers.MARKER_THICKNESS,
+                                             rgbaColor=_rgba(markers.TEAM_RGB[team]))]
+            if n > 1:
+                link_vis.append(pb.createVisualShape(
+                    p.GEOM_BOX, halfExtents=[markers.BAR_WIDTH / 2, markers.BAR_LENGTH / 2,
+                                             markers.MARKER_THICKNESS / 2],
+                    rgbaColor=_rgba(markers.ID_RGB[robot_id])))
+        else:
+            col = pb.createCollisionShape(p.GEOM_CYLINDER, radius=ROBOT_RADIUS, height=body_h)
+            vis, mass, link_vis = self._unseen, prm.robot_mass, [-1] * n
+        return pb.createMultiBody(
+            baseMass=mass, baseCollisionShapeIndex=col, baseVisualShapeIndex=vis,
             basePosition=[0, 0, body_h / 2],
             linkMasses=[0.0] * n, linkCollisionShapeIndices=[-1] * n, linkVisualShapeIndices=link_vis,
             linkPositions=link_pos, linkOrientations=[[0, 0, 0, 1]] * n,
             linkInertialFramePositions=[[0, 0, 0]] * n, linkInertialFrameOrientations=[[0, 0, 0, 1]] * n,
             linkParentIndices=[0] * n, linkJointTypes=[p.JOINT_FIXED] * n, linkJointAxis=[[0, 0, 1]] * n)
+
+    def _make_robot(self, team: str, robot_id: int) -> Robot:
+        pb, prm = self.pb, self.params
+        body = self._robot_body(team, robot_id, visual_only=False)
         izz = 0.5 * prm.robot_mass * ROBOT_RADIUS ** 2
         # Huge roll/pitch inertia: the robot slides and turns but never tips over.
         pb.changeDynamics(body, -1, lateralFriction=0.0, spinningFriction=0.0, rollingFriction=0.0,
@@ -161,11 +188,17 @@ class World:
                           linearDamping=0.0, angularDamping=0.0)
         return Robot(body, team, robot_id)
 
+    def _ball_body(self, visual_only: bool) -> int:
+        pb = self.pb
+        if visual_only:
+            vis = pb.createVisualShape(p.GEOM_SPHERE, radius=BALL_RADIUS, rgbaColor=_rgba(markers.BALL_RGB))
+            return pb.createMultiBody(0.0, -1, vis, [0, 0, BALL_RADIUS])
+        col = pb.createCollisionShape(p.GEOM_SPHERE, radius=BALL_RADIUS)
+        return pb.createMultiBody(BALL_MASS, col, self._unseen, [0, 0, BALL_RADIUS])
+
     def _make_ball(self) -> int:
         pb = self.pb
-        col = pb.createCollisionShape(p.GEOM_SPHERE, radius=BALL_RADIUS)
-        vis = pb.createVisualShape(p.GEOM_SPHERE, radius=BALL_RADIUS, rgbaColor=_rgba(markers.BALL_RGB))
-        ball = pb.createMultiBody(BALL_MASS, col, vis, [0, 0, BALL_RADIUS])
+        ball = self._ball_body(visual_only=False)
         # Rolling resistance is applied by hand in step() (a known constant deceleration);
         # bullet's own rolling friction is off so the two do not stack.
         pb.changeDynamics(ball, -1, restitution=self.params.ball_restitution, lateralFriction=0.0,
@@ -254,9 +287,33 @@ class World:
         self.time += dt
 
     # --- camera ---------------------------------------------------------------------------------
-    def render(self) -> np.ndarray:
-        """The overhead camera image, (height, width, 3) uint8 RGB, row 0 at the top."""
+    def scene(self) -> tuple[np.ndarray, np.ndarray]:
+        """The bodies' exact poses as the camera would draw them: robots (n, 7) in the order of
+        self.robots and the ball (7,), each (x, y, z, qx, qy, qz, qw)."""
+        get = self.pb.getBasePositionAndOrientation
+        robots = np.array([[*pos, *quat] for pos, quat in (get(r.body) for r in self.robots.values())])
+        pos, quat = get(self.ball)
+        return robots, np.array([*pos, *quat])
+
+    def render(self, robots: np.ndarray | None = None, ball: np.ndarray | None = None,
+               show_ball: bool = True) -> np.ndarray:
+        """The overhead camera image, (height, width, 3) uint8 RGB, row 0 at the top.
+
+        robots (n, 7) / ball (7,): where to draw them (see scene(); default: where
+        they are); show_ball False leaves the ball out of the picture.
+        """
         prm = self.params
+        if robots is None or ball is None:
+            scene_robots, scene_ball = self.scene()
+            robots = scene_robots if robots is None else robots
+            ball = scene_ball if ball is None else ball
+        put = self.pb.resetBasePositionAndOrientation
+        for r, pose in zip(self.robots.values(), robots, strict=True):
+            put(r.visual, pose[:3].tolist(), pose[3:].tolist())
+        if show_ball:
+            put(self.ball_visual, ball[:3].tolist(), ball[3:].tolist())
+        else:  # below the floor, beyond the far plane
+            put(self.ball_visual, [0.0, 0.0, -50.0], [0.0, 0.0, 0.0, 1.0])
         _, _, rgba, _, _ = self.pb.getCameraImage(
             prm.camera_width, prm.camera_height, self._view, self._proj, shadow=0,
             lightDirection=[0, 0, 1], renderer=p.ER_TINY_RENDERER, flags=p.ER_NO_SEGMENTATION_MASK)

@@ -3,7 +3,7 @@
 # The key /**/<node> matches the node in any namespace (e.g. /yellow/robot_0/motion_controller).
 /**/sim:
   ros__parameters:
-    # random seed (radio drops; same seed and inputs give the same lockstep run) [0, 2147483647]
+    # random seed (radio drops, camera faults; same seed and inputs give the same lockstep run) [0, 2147483647]
     seed: 0
     # realtime: sim time follows the wall clock; lockstep: wait for the radio (realtime|lockstep)
     clock: "realtime"
@@ -31,8 +31,20 @@
     opponent_speed: 0.6
     # s from packet arrival to wheels [0.0, 0.5]
     radio_latency: 0.015
-    # fraction of radio packets lost [0.0, 1.0]
+    # fraction of radio packets lost (0 = the preset's) [0.0, 1.0]
     radio_drop: 0.0
+    # fault preset: ideal (none), or realistic (ER-Force's: noise 1.5 mm and 0.01 rad, ball missing 5 %, radio_drop 3 %, camera_delay 35 ms); it sets each fault parameter left at 0 (ideal|realistic)
+    preset: "ideal"
+    # std of the Gaussian displacement of each rendered robot and ball per axis, m (0 = the preset's) [0.0, 0.05]
+    camera_noise_xy: 0.0
+    # std of the Gaussian heading displacement of each rendered robot, rad (0 = the preset's) [0.0, 0.5]
+    camera_noise_phi: 0.0
+    # fraction of frames rendered without the ball (0 = the preset's) [0.0, 1.0]
+    ball_missing: 0.0
+    # fraction of camera frames not published; lockstep does not wait for them (0 = the preset's) [0.0, 0.9]
+    camera_drop: 0.0
+    # s from a frame's exposure to its arrival at vision, added to the delay of every radio command (0 = the preset's) [0.0, 0.5]
+    camera_delay: 0.0
     # distance between the wheels, m [0.02, 0.3]
     wheel_base: 0.1
     # wheel speed limit, m/s; faster commands are rejected [0.1, 5.0]
