@@ -7,7 +7,11 @@ frame_deadline of wall time. The rate limiter passes two frames of three at
 30 Hz; a skipped frame gets an ACK_ONLY packet so that lockstep knows it was
 seen. Watchdog: a robot whose newest cmd_vel is older than `watchdog` - 1/rate
 gets a stop in the next packet, so the stop leaves within `watchdog` of its
-last command; with no frames at all, a timer sends it.
+last command; ages are compared between stamps (the command's camera frame
+against the frame being answered), never against /clock, which in real time
+runs ahead of the frames by the whole vision + controller latency. With no
+frames at all (no frame tick received for `watchdog` - 1/rate of sim time), a
+sim-time timer sends the stop.
 """
 from __future__ import annotations
 
@@ -23,6 +27,7 @@ from cmsoccer_control.radio_link import (FrameCollector, Latest, RateLimiter, li
                                          sanitize_wheels)
 from cmsoccer_control.motion import wheels_from_twist
 from cmsoccer_msgs_py import convert, radio, topics
+from cmsoccer_msgs_py.radio import WheelCommand
 from cmsoccer_msgs_py.field import ROBOTS_PER_TEAM, TEAMS
 from cmsoccer_msgs_py.params import Param, declare_all
 from cmsoccer_msgs_py.runner import run
@@ -53,6 +58,7 @@ class RadioBridgeNode(Node):
         self.limiter = RateLimiter(p.rate)
         self.seq = 0
         self.last_finished_ns = -1
+        self.last_tick_rx_ns: int | None = None  # sim time (/clock) when the newest frame tick arrived
         self.sent: dict[int, tuple[float, float]] = {}
         self.stats = collections.Counter()
         self.packets: list[radio.RadioPacket] = []  # the last few, for tests and diagnostics
@@ -88,6 +94,7 @@ class RadioBridgeNode(Node):
 
     def on_tick(self, msg) -> None:
         ns = convert.ns_from_stamp(msg.header.stamp)
+        self.last_tick_rx_ns = self.get_clock().now().nanoseconds
         if ns <= self.last_finished_ns:
             return
         expected = live_robots(self.latest, ns, self.watchdog_ns)
@@ -112,13 +119,17 @@ class RadioBridgeNode(Node):
 
     # --- watchdog without frames ----------------------------------------------------------------
     def on_watchdog_timer(self) -> None:
+        # Only when the frames stopped: while they flow, each packet's own frame stamp judges the
+        # commands (comparing them with /clock instead stopped healthy robots in real time, where the
+        # clock leads the commands by the pipeline latency, and spent the rate limit on those stops).
         now = self.get_clock().now().nanoseconds
-        live = live_robots(self.latest, now, self.watchdog_ns)
-        moving = [i for i, v in self.sent.items() if i not in live and v != (0.0, 0.0)]
+        if self.last_tick_rx_ns is not None and now - self.last_tick_rx_ns <= self.watchdog_ns:
+            return
+        moving = [i for i, v in self.sent.items() if v != (0.0, 0.0)]
         if moving and self.limiter.allow(now / NS):
             self.stats["watchdog_stops"] += 1
-            self.get_logger().warning(f"watchdog: no cmd_vel for robots {moving} for {self.p.watchdog:g} s: stop")
-            self.send(now, packet_commands(self.latest, now, self.watchdog_ns, range(ROBOTS_PER_TEAM)))
+            self.get_logger().warning(f"watchdog: no camera frame for {self.p.watchdog:g} s: stop robots {moving}")
+            self.send(now, tuple(WheelCommand(i, 0.0, 0.0) for i in range(ROBOTS_PER_TEAM)))
 
     def send(self, ns: int, commands, ack_only: bool = False) -> None:
         pkt = radio.RadioPacket(self.p.team, self.seq, ns, tuple(commands), ack_only)

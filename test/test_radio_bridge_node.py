@@ -110,3 +110,25 @@ def test_watchdog_stops_robots_when_frames_stop(executor, spin, ros_context):
     late = team.packets[n:]
     assert any(not p.ack_only and all(c.v_left == 0.0 and c.v_right == 0.0 for c in p.commands) for p in late)
     assert bridge.stats["watchdog_stops"] >= 1
+
+
+def test_frames_behind_the_clock_get_no_watchdog_stop(executor, spin, ros_context):
+    """Real time: /clock comes straight from the sim, the frame tick and the commands ~100 ms later
+    (vision and controller latency). Healthy controllers answering every frame must never be stopped."""
+    bridge, team = start(executor, spin, ros_context)
+    lag = 3                                          # frames: 100 ms between exposure and the answers
+    for k in range(1, 31):
+        team.clock.publish(Clock(clock=convert.stamp_from_ns((k + lag) * NS // 30)))
+        spin(lambda: False, timeout=0.01)            # the clock arrives first, the timer may run
+        ns = k * NS // 30
+        team.tick.publish(PoseArray(header=convert.header(ns)))
+        for i in range(5):
+            m = TwistStamped(header=convert.header(ns, "base_link"))
+            m.twist.linear.x = 0.3
+            team.cmd[i].publish(m)
+        assert spin(lambda: answered(team, ns))
+    # (frame 1's tick came before any command: nobody was live yet, so it carries stops)
+    full = [p for p in team.packets if not p.ack_only and p.stamp_ns >= 2 * NS // 30]
+    assert len(full) == 19                           # 29 frames, two of three sent, no packet spent on stops
+    assert all(c.v_left > 0.29 for p in full for c in p.commands)
+    assert bridge.stats["watchdog_stops"] == 0
