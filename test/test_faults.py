@@ -59,20 +59,25 @@ class Probe(Node):
                                                                                  msg.twist.angular.z, 0.10)
 
     def on_truth(self, msg):
-        self.truth.append((convert.ns_from_stamp(msg.header.stamp),
-                           np.array([(p.position.x, p.position.y) for p in msg.poses])))
+        poses = convert.poses_from_array(msg)
+        self.truth.append((convert.ns_from_stamp(msg.header.stamp), np.array([(q.x, q.y, q.phi) for q in poses])))
 
     def full(self, after_ns=-1, before_ns=None):
         return [p for p in self.packets if not p.ack_only and p.stamp_ns > after_ns
                 and (before_ns is None or p.stamp_ns < before_ns)]
 
-    def at_rest_by(self, robot, t0_ns, t1_ns, window_ns=NS // 10, tol=0.002):
-        """The first truth stamp in [t0, t1] from which the robot moves less than `tol` m in
-        `window_ns` (0.02 m/s), or None. (Only the first stop counts: a team-mate may push it later.)"""
+    def at_rest_by(self, robot, t0_ns, t1_ns, window_ns=NS // 10, tol=0.002, tol_phi=0.02):
+        """The first truth stamp in [t0, t1] from which the robot moves less than `tol` m and turns
+        less than `tol_phi` rad in `window_ns` (0.02 m/s, 0.2 rad/s), or None. (Only the first stop
+        counts: a team-mate may push it later.)"""
         for k, (s, p) in enumerate(self.truth):
             if t0_ns <= s <= t1_ns:
                 later = next(((s2, p2) for s2, p2 in self.truth[k:] if s2 >= s + window_ns), None)
-                if later is not None and np.linalg.norm(later[1][robot] - p[robot]) < tol:
+                if later is None:
+                    return None
+                q = later[1][robot]
+                dphi = abs((q[2] - p[robot][2] + np.pi) % (2 * np.pi) - np.pi)
+                if np.linalg.norm(q[:2] - p[robot][:2]) < tol and dphi < tol_phi:
                     return s
         return None
 
