@@ -4,6 +4,8 @@ Every output keeps the image's stamp. Our team: five poses by id, NaN for a
 robot unseen longer than max_coast. Opponents: the positions seen (order
 free; orientation unknown, identity quaternion). Ball: only when seen.
 The segmentation, blobs, camera model and tracking are cmsoccer_control.vision.
+A bad image or camera_info is skipped; each kind of problem is logged once
+and counted (`log_once.counts`).
 """
 from __future__ import annotations
 
@@ -16,6 +18,7 @@ from rclpy.node import Node
 from cmsoccer_control.vision import Tracker, VisionParams, detect
 from cmsoccer_msgs_py import convert, topics
 from cmsoccer_msgs_py.field import TEAMS, other_team
+from cmsoccer_msgs_py.logonce import OncePerKind
 from cmsoccer_msgs_py.params import Param, declare_all
 from cmsoccer_msgs_py.runner import run
 
@@ -78,6 +81,7 @@ class VisionTrackerNode(Node):
         self._waiting = None
         self.frames = 0
         self.skipped = 0
+        self.log_once = OncePerKind(self.get_logger())
         self.ms = []
         self.pub_ball = self.create_publisher(PointStamped, topics.VISION_BALL.name, topics.VISION_BALL.qos)
         t_ours, t_opp = topics.vision_team(self.team), topics.vision_team(self.opp)
@@ -89,12 +93,13 @@ class VisionTrackerNode(Node):
                                  topics.CAMERA_IMAGE.qos)
 
     def on_info(self, msg) -> None:
-        if self._camera_p != tuple(msg.p):
+        key = (msg.width, msg.height, tuple(msg.p))
+        if self._camera_p != key:
             try:
                 self.camera = convert.model_from_camera_info(msg)
-                self._camera_p = tuple(msg.p)
+                self._camera_p = key
             except ValueError as e:
-                self.get_logger().error(f"camera_info rejected: {e}", throttle_duration_sec=5.0)
+                self.log_once(f"camera_info_{getattr(e, 'kind', 'invalid')}", f"camera_info rejected: {e}")
         if self._waiting is not None and self.camera is not None:  # the first image came before its info
             image, self._waiting = self._waiting, None
             self.on_image(image)
@@ -105,20 +110,20 @@ class VisionTrackerNode(Node):
                 self._waiting = msg
                 return
             self._waiting = msg
-            return self._skip("no camera_info received yet: cannot map pixels to the field")
+            return self._skip("no_camera_info", "no camera_info received yet: cannot map pixels to the field")
         try:
             rgb = convert.rgb_from_image(msg)
         except ValueError as e:
-            return self._skip(f"image rejected: {e}")
+            return self._skip(f"image_{getattr(e, 'kind', 'invalid')}", f"image rejected: {e}")
         if (rgb.shape[1], rgb.shape[0]) != (self.camera.width, self.camera.height):
-            return self._skip(f"image {rgb.shape[1]}x{rgb.shape[0]} does not match camera_info "
+            return self._skip("size_mismatch", f"image {rgb.shape[1]}x{rgb.shape[0]} does not match camera_info "
                               f"{self.camera.width}x{self.camera.height}")
         t0 = time.perf_counter()
         ns = convert.ns_from_stamp(msg.header.stamp)
         state = self.tracker.update(detect(rgb, self.camera, self.params, self.team), ns / NS)
         self.ms.append((time.perf_counter() - t0) * 1e3)
         self.frames += 1
-        if state.ball is not None:
+        if state.ball is not None and np.all(np.isfinite(state.ball)):
             ball = PointStamped(header=msg.header)
             ball.point = Point(x=float(state.ball[0]), y=float(state.ball[1]), z=0.0)
             self.pub_ball.publish(ball)
@@ -137,9 +142,9 @@ class VisionTrackerNode(Node):
         if self.frames % 300 == 0:
             self.get_logger().info(f"{self.frames} frames, vision {np.median(self.ms[-300:]):.2f} ms median")
 
-    def _skip(self, why: str) -> None:
+    def _skip(self, kind: str, why: str) -> None:
         self.skipped += 1
-        self.get_logger().error(f"frame skipped: {why}", throttle_duration_sec=5.0)
+        self.log_once(kind, f"frame skipped: {why}")
 
 
 def main(args=None):

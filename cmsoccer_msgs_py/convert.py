@@ -21,6 +21,14 @@ from cmsoccer_msgs_py.types import BallState, CameraModel, Pose2D
 NS = 1_000_000_000
 
 
+class Rejected(ValueError):
+    """A ValueError that also names the check that failed (`kind`), so that a node can log each kind once."""
+
+    def __init__(self, kind: str, text: str):
+        super().__init__(text)
+        self.kind = kind
+
+
 def stamp_from_ns(ns: int) -> Time:
     return Time(sec=int(ns // NS), nanosec=int(ns % NS))
 
@@ -92,15 +100,15 @@ def image_from_rgb(ns: int, rgb: np.ndarray, frame_id: str = FRAME_ID) -> Image:
 def rgb_from_image(msg: Image) -> np.ndarray:
     """An (h, w, 3) uint8 view of an rgb8 image. ValueError for anything else."""
     if msg.encoding != "rgb8":
-        raise ValueError(f"image encoding {msg.encoding!r}, expected 'rgb8'")
+        raise Rejected("encoding", f"image encoding {msg.encoding!r}, expected 'rgb8'")
     h, w, step = int(msg.height), int(msg.width), int(msg.step)
     if h <= 0 or w <= 0:
-        raise ValueError(f"empty image ({w}x{h})")
+        raise Rejected("empty", f"empty image ({w}x{h})")
     if step < 3 * w:
-        raise ValueError(f"step {step} < 3 * width {w}")
+        raise Rejected("step", f"step {step} < 3 * width {w}")
     data = msg.data
     if len(data) != step * h:
-        raise ValueError(f"image data has {len(data)} bytes, expected step * height = {step * h}")
+        raise Rejected("data_size", f"image data has {len(data)} bytes, expected step * height = {step * h}")
     buf = np.frombuffer(bytes(data) if not isinstance(data, (bytes, bytearray, memoryview)) else data,
                         dtype=np.uint8)
     return buf.reshape(h, step)[:, : 3 * w].reshape(h, w, 3)
@@ -123,10 +131,15 @@ def camera_info_from_model(ns: int, cam: CameraModel) -> CameraInfo:
 def model_from_camera_info(m: CameraInfo) -> CameraModel:
     P = np.asarray(m.p, dtype=float)
     if P.shape != (12,) or not np.all(np.isfinite(P)) or m.width <= 0 or m.height <= 0:
-        raise ValueError("camera_info has no valid projection matrix P or size")
-    if abs(np.linalg.det(P.reshape(3, 4)[:, :3])) < 1e-12:
-        raise ValueError("camera_info P is singular")
-    return CameraModel.from_P(int(m.width), int(m.height), P)
+        raise Rejected("invalid", "camera_info has no valid projection matrix P or size")
+    with np.errstate(all="ignore"):
+        det = np.linalg.det(P.reshape(3, 4)[:, :3])
+        if not (math.isfinite(det) and abs(det) >= 1e-12):
+            raise Rejected("singular", "camera_info P is singular (or beyond floating point)")
+        cam = CameraModel.from_P(int(m.width), int(m.height), P)
+    if not (np.all(np.isfinite(cam.K)) and np.all(np.isfinite(cam.R)) and np.all(np.isfinite(cam.t))):
+        raise Rejected("singular", "camera_info P does not split into finite K [R|t]")
+    return cam
 
 
 def diagnostic_status(name: str, message: str, values: dict, level=DiagnosticStatus.OK,

@@ -18,7 +18,9 @@ fields little-endian:
     16+5n  2     crc     CRC-16/CCITT-FALSE of every byte before it
 
 Decoding never raises for bad bytes: `decode` returns (packet, None) or
-(None, reason) so that a receiver can log one line and keep running.
+(None, reason) so that a receiver can log one line and keep running; the
+reason is a `Rejection`, a str whose `kind` names the check that failed (one
+of REJECTION_KINDS), so that a receiver can log each kind once.
 """
 from __future__ import annotations
 
@@ -38,6 +40,23 @@ _ENTRY = struct.Struct("<Bhh")
 _CRC = struct.Struct("<H")
 MM_PER_M = 1000.0
 INT16_MAX = 32767
+
+
+REJECTION_KINDS = ("truncated", "magic", "version", "team", "entries", "length", "checksum", "flags",
+                   "ack_with_commands")
+
+
+class Rejection(str):
+    """Why `decode` refused a packet: the text, with details; `kind` is the check (REJECTION_KINDS)."""
+
+    kind: str
+
+    def __new__(cls, kind: str, text: str) -> "Rejection":
+        if kind not in REJECTION_KINDS:
+            raise ValueError(f"unknown rejection kind {kind!r}")
+        obj = super().__new__(cls, text)
+        obj.kind = kind
+        return obj
 
 
 @dataclass(frozen=True)
@@ -98,33 +117,40 @@ def encode(packet: RadioPacket) -> bytes:
     return bytes(body)
 
 
-def decode(data: bytes) -> tuple[RadioPacket | None, str | None]:
+def decode(data: bytes) -> tuple[RadioPacket | None, Rejection | None]:
     """Parse bytes into a packet: (packet, None), or (None, why it was rejected).
 
     Robot ids are not range-checked here (the receiver knows its team size);
-    everything about the byte layout is.
+    everything about the byte layout is, reserved flag bits included, so that
+    every packet accepted is exactly what `encode` makes of it.
     """
-    data = bytes(data)
+    try:
+        data = bytes(data)
+    except (TypeError, ValueError) as e:  # not a byte sequence at all
+        return None, Rejection("truncated", f"not bytes: {e}")
     if len(data) < _HEADER.size + _CRC.size:
-        return None, f"truncated packet ({len(data)} bytes, need >= {_HEADER.size + _CRC.size})"
+        return None, Rejection("truncated", f"truncated packet ({len(data)} bytes, need >= "
+                                            f"{_HEADER.size + _CRC.size})")
     magic, version, team, seq, stamp_ns, flags, n = _HEADER.unpack_from(data)
     if magic != MAGIC:
-        return None, f"bad magic {magic!r}"
+        return None, Rejection("magic", f"bad magic {magic!r}")
     if version != VERSION:
-        return None, f"unsupported version {version}"
+        return None, Rejection("version", f"unsupported version {version}")
     if team not in TEAM_NAMES:
-        return None, f"unknown team code {team}"
+        return None, Rejection("team", f"unknown team code {team}")
     if n > MAX_ROBOTS:
-        return None, f"too many entries ({n} > {MAX_ROBOTS})"
+        return None, Rejection("entries", f"too many entries ({n} > {MAX_ROBOTS})")
     want = _HEADER.size + n * _ENTRY.size + _CRC.size
     if len(data) != want:
-        return None, f"length {len(data)} does not match {n} entries ({want} bytes)"
+        return None, Rejection("length", f"length {len(data)} does not match {n} entries ({want} bytes)")
     (crc,) = _CRC.unpack_from(data, want - _CRC.size)
     if crc != crc16_ccitt(data[: want - _CRC.size]):
-        return None, "checksum mismatch"
+        return None, Rejection("checksum", "checksum mismatch")
+    if flags & ~FLAG_ACK_ONLY:
+        return None, Rejection("flags", f"reserved flag bits set (flags 0x{flags:02x})")
     ack_only = bool(flags & FLAG_ACK_ONLY)
     if ack_only and n:
-        return None, "ACK_ONLY packet with commands"
+        return None, Rejection("ack_with_commands", "ACK_ONLY packet with commands")
     commands = []
     for i in range(n):
         rid, vl, vr = _ENTRY.unpack_from(data, _HEADER.size + i * _ENTRY.size)

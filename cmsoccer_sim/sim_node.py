@@ -47,6 +47,7 @@ from std_msgs.msg import UInt8MultiArray
 
 from cmsoccer_msgs_py import convert, radio, topics
 from cmsoccer_msgs_py.field import ROBOTS_PER_TEAM, TEAMS, other_team
+from cmsoccer_msgs_py.logonce import OncePerKind
 from cmsoccer_msgs_py.params import Param, declare_all
 from cmsoccer_msgs_py.runner import run
 from cmsoccer_msgs_py.types import BallState, Pose2D
@@ -130,6 +131,7 @@ class SimNode(Node):
         self.sim_ns = 0
         self.pending = collections.deque()  # (apply_ns, team, commands)
         self.stats = collections.Counter()
+        self.log_once = OncePerKind(self.get_logger())  # bad radio input: each kind logged once
         self.awaiting: dict[str, int] = {}  # team -> stamp_ns of the frame waiting for an answer
         self.done = Future()
         self._started = False
@@ -222,11 +224,12 @@ class SimNode(Node):
 
     # --- radio ----------------------------------------------------------------------------------
     def _on_radio(self, msg: UInt8MultiArray, team: str) -> None:
-        pkt, why = radio.decode(bytes(msg.data))
+        pkt, why = radio.decode(msg.data)
         if pkt is None or pkt.team != team:
+            kind = why.kind if why else "wrong_team"
             why = why or f"packet for team {pkt.team} on {team}'s radio"
             self.stats["radio_rejected"] += 1
-            self.get_logger().error(f"radio packet rejected: {why}", throttle_duration_sec=2.0)
+            self.log_once(f"radio_{kind}", f"radio packet rejected: {why}")
             return
         if pkt.ack_only:
             self.stats["radio_acks"] += 1
@@ -247,13 +250,12 @@ class SimNode(Node):
             for c in commands:
                 if not 0 <= c.robot_id < ROBOTS_PER_TEAM:
                     self.stats["radio_bad_fields"] += 1
-                    self.get_logger().error(f"radio: unknown robot id {c.robot_id} ignored",
-                                            throttle_duration_sec=2.0)
+                    self.log_once("radio_unknown_id", f"radio: unknown robot id {c.robot_id} ignored")
                 elif max(abs(c.v_left), abs(c.v_right)) > self.p.max_wheel_speed + 1e-9:
                     self.stats["radio_bad_fields"] += 1
-                    self.get_logger().error(
-                        f"radio: robot {c.robot_id} wheel speeds ({c.v_left:.3f}, {c.v_right:.3f}) beyond "
-                        f"+-{self.p.max_wheel_speed} m/s ignored", throttle_duration_sec=2.0)
+                    self.log_once("radio_too_fast",
+                                  f"radio: robot {c.robot_id} wheel speeds ({c.v_left:.3f}, {c.v_right:.3f}) "
+                                  f"beyond +-{self.p.max_wheel_speed} m/s ignored")
                 elif self.ref.phase == referee.RUNNING:
                     self.world.set_wheels(team, c.robot_id, c.v_left, c.v_right)
 
