@@ -652,8 +652,6 @@ class BallTrial(Trial):
         g = self.graph
         ns = convert.ns_from_stamp(msg.header.stamp)
         poses = [(p.pose.position.x, p.pose.position.y, self.theta) for p in msg.poses]
-        if CONTACT[0] > 0:
-            poses = [tuple(q) for q in M.contact_target(poses, CONTACT[0])]
         stamps = [convert.ns_from_stamp(p.header.stamp) for p in msg.poses]
         if len(poses) == 1:   # one pose would read as a stationary target
             poses.append(poses[0])
@@ -662,10 +660,7 @@ class BallTrial(Trial):
 
     def _publish_chase(self, msg):
         p = msg.pose.pose.position
-        goal = (p.x, p.y, self.theta)
-        if CONTACT[0] > 0:
-            goal = tuple(M.contact_target(goal, CONTACT[0]))
-        self.graph.bench.target(convert.ns_from_stamp(msg.header.stamp), [goal])
+        self.graph.bench.target(convert.ns_from_stamp(msg.header.stamp), [(p.x, p.y, self.theta)])
 
     def begin(self, g, f):
         b = g.bench
@@ -674,8 +669,6 @@ class BallTrial(Trial):
             if pred is not None and len(pred.poses) > 1:
                 self._publish_prediction(pred)
                 pts = [(p.pose.position.x, p.pose.position.y, self.theta) for p in pred.poses]
-                if CONTACT[0] > 0:
-                    pts = [tuple(q) for q in M.contact_target(pts, CONTACT[0])]
                 traj = convert.target_from_path(
                     convert.path_from_poses(0, pts,
                                             [convert.ns_from_stamp(p.header.stamp) for p in pred.poses]),
@@ -795,7 +788,6 @@ GRAPH_STATS = []
 
 EXTRA_CTRL: dict = {}   # --ctrl: MotionControllerNode parameters for every configuration (theirs win)
 EXTRA_SIM: dict = {}    # --sim: SimNode parameters for every graph
-CONTACT = [0.0]         # --contact: ball targets moved back this far against theta* (motion.contact_target)
 
 
 def parse_value(text: str):
@@ -1052,9 +1044,6 @@ def main():
                          "sequence: equal to a --n K run, for comparing with a smaller run)")
     ap.add_argument("--ctrl", default="", help="extra MotionControllerNode parameters for every configuration, "
                     "e.g. c=0.25,obstacle_clearance=0.22 (the baseline's obstacle_clearance 0 still wins)")
-    ap.add_argument("--contact", type=float, default=0.0,
-                    help="m: scenario c aims the robot's centre this far behind the ball (motion.contact_target); "
-                         "0 = at the ball's centre")
     ap.add_argument("--sim", default="", help="extra SimNode parameters for every graph, e.g. radio_drop=0.03")
     ap.add_argument("--obstacle-lead", type=float, default=0.0,
                     help="s: lead obstacles by their velocity (install_obstacle_lead, a proposal), 0 = off")
@@ -1066,7 +1055,6 @@ def main():
     for item in filter(None, args.ctrl.split(",")):
         k, _, v = item.partition("=")
         EXTRA_CTRL[k] = parse_value(v)
-    CONTACT[0] = args.contact
     for item in filter(None, args.sim.split(",")):
         k, _, v = item.partition("=")
         EXTRA_SIM[k] = parse_value(v)
@@ -1079,7 +1067,6 @@ def main():
           f"{' --proposal ' + str(PROPOSAL) if args.proposal else ' (motion.py as it is)'}"
           f"{' --ctrl ' + str(EXTRA_CTRL) if EXTRA_CTRL else ''}"
           f"{' --sim ' + str(EXTRA_SIM) if EXTRA_SIM else ''}"
-          f"{f' --contact {args.contact:g}' if args.contact else ''}"
           f"{f' --obstacle-lead {args.obstacle_lead:g}' if args.obstacle_lead else ''}; weights {args.weights}: "
           f"w_d={weights.w_d:g} w_alpha={weights.w_alpha:g} w_gamma={weights.w_gamma:g}")
     sfx = "_proposal" if args.proposal else ""

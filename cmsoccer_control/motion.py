@@ -63,7 +63,7 @@ __all__ = [
     "TimeWeights", "InterceptResult", "ControlParams", "ControlOutput",
     "wheel_velocities_for_direction", "wheel_velocities", "limit_turn", "stop_speed", "clearance_direction",
     "avoid_obstacles", "obstacle_velocities", "lead_obstacles", "time_estimate", "time_estimates", "sample_trajectory",
-    "intercept", "contact_target", "control_step", "twist_from_wheels", "wheels_from_twist",
+    "intercept", "control_step", "twist_from_wheels", "wheels_from_twist",
 ]
 
 
@@ -513,22 +513,6 @@ def intercept(pose: Pose, f: Trajectory, weights: TimeWeights = TimeWeights(),
     t_star, th = float(times[k]), float(t_hat[k])
     speed = min(v_max, max(v_max * th / t_star, _MIN_SPEED_FRACTION * v_max))
     return InterceptResult(t_star, tuple(float(v) for v in samples[k + 1]), True, speed, th)
-
-
-def contact_target(target, distance: float) -> np.ndarray:
-    """Beyond the paper: where the robot's centre is when its front touches the target.
-
-    target: (x*, y*, theta*) or an (N, 3) trajectory of them (a ball's
-    predicted path with the direction to send it). Each point moves back
-    `distance` (robot radius + ball radius) against theta*, so a robot that
-    reaches it heading theta* has the ball at its front, instead of touching
-    the ball a few centimetres before the theta' rule has lined it up.
-    """
-    arr = np.array(target, dtype=float)
-    pts = arr.reshape(-1, arr.shape[-1])
-    pts[:, 0] -= distance * np.cos(pts[:, 2])
-    pts[:, 1] -= distance * np.sin(pts[:, 2])
-    return pts.reshape(arr.shape)
 
 
 # ------------------------------------------------------- composition
