@@ -70,10 +70,14 @@ start() { # start NAME MODULE ARGS...: one node, one process, one log, its comma
   echo "launch.sh: started $name (pid ${PIDS[$name]}, log $RUN/$name.log)"
 }
 
-all_pids() { # every node started so far: by name, and any job a signal caught between fork and bookkeeping
-  local n  # (no pipeline here: `jobs` in a pipeline's subshell lists nothing)
-  for n in "${ORDER[@]}"; do echo "${PIDS[$n]}"; done
-  jobs -p
+all_pids() { # every node started so far, once: by name, and any job a signal caught between fork and bookkeeping
+  local n p  # (no pipeline here: `jobs` in a pipeline's subshell lists nothing)
+  local -A seen=()
+  for p in "${PIDS[@]}" $(jobs -p); do
+    [ -n "${seen[$p]:-}" ] && continue
+    seen[$p]=1
+    echo "$p"
+  done
 }
 stop_all() {
   STOPPING=1

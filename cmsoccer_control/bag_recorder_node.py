@@ -22,7 +22,8 @@ frame, decided per frame stamp, so a kept image always has its camera_info.
 Stopping: Ctrl-C or SIGTERM ends the spin in the shared runner, whose
 shutdown path calls destroy_node, which finishes the file (last chunk,
 statistics, summary); a signal while the node is still starting finishes the
-file too. A 5 Hz wall-clock timer keeps every executor wait short, because
+file too (at interpreter exit if the runner never got the node), and further
+signals while it finishes are ignored (the runner's shutdown path). A 5 Hz wall-clock timer keeps every executor wait short, because
 rclpy's wake-up on a signal is sometimes lost (an idle recorder hung once in 72
 SIGINTs without it, never in 200 with it). SIGKILL leaves a file without a
 summary, still readable linearly (bag.read_bag) up to its last whole chunk.
@@ -35,6 +36,7 @@ again.
 """
 from __future__ import annotations
 
+import atexit
 import datetime as dt
 import sys
 import time
@@ -151,6 +153,10 @@ class BagRecorderNode(Node):
             folder.mkdir(parents=True, exist_ok=True)
             self.path = bag_path(folder, self.p.seed)
             self.writer = bag.BagWriter(self.path)
+            # A stop signal can also land where no handler sees the node: at the very end of this
+            # __init__, before the runner holds the node (its destroy_node would never run). The
+            # interpreter's exit still finishes the file then.
+            atexit.register(self.close)
             for t in self.topics:
                 self.writer.add_topic(t.name, bag.type_name_of(t.type), t.qos)
             self._subscribe()
@@ -236,6 +242,7 @@ class BagRecorderNode(Node):
         self.error = why
         self.get_logger().error(f"{why}; recording stopped (the node keeps running; restart it to record again)")
         w, self.writer = self.writer, None
+        atexit.unregister(self.close)
         if w is not None and close:
             try:
                 w.close()
@@ -247,6 +254,7 @@ class BagRecorderNode(Node):
         w, self.writer = self.writer, None
         if w is None:
             return
+        atexit.unregister(self.close)
         try:
             w.close()
         except Exception as e:  # noqa: BLE001

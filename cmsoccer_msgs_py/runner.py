@@ -2,7 +2,9 @@
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
+import threading
 
 import rclpy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
@@ -63,7 +65,17 @@ def run(node_factory, prog: str, description: str, params, args=None, extra_args
             raise
         # Ctrl-C / SIGTERM while the node was starting: rcl calls on the shut-down context fail.
     finally:
+        _ignore_stop_signals()
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
     return 0
+
+
+def _ignore_stop_signals() -> None:
+    """From here on a further Ctrl-C / SIGTERM is ignored: one raised inside destroy_node would cut it
+    short (a recorder's bag without its summary; seen when a stop signal came twice). SIGKILL still works,
+    and launch.sh sends it to a node that has not stopped within 5 s."""
+    if threading.current_thread() is threading.main_thread():
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(sig, signal.SIG_IGN)

@@ -10,6 +10,13 @@ DDS notices only later, is bench/faults.py's job). Every limit is in sim time
 """
 from __future__ import annotations
 
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
 import numpy as np
 from geometry_msgs.msg import PoseArray, TwistStamped
 from rclpy.node import Node
@@ -22,10 +29,11 @@ from cmsoccer_control.motion_controller_node import MotionControllerNode
 from cmsoccer_control.radio_bridge_node import RadioBridgeNode
 from cmsoccer_control.team_node import TeamNode
 from cmsoccer_control.vision_tracker_node import VisionTrackerNode
-from cmsoccer_msgs_py import convert, radio, topics
+from cmsoccer_msgs_py import bag, convert, radio, topics
 from cmsoccer_sim.sim_node import SimNode
 
 NS = convert.NS
+ROOT = Path(__file__).resolve().parents[1]
 ST = [Parameter("use_sim_time", value=True)]
 WATCHDOG = 0.1        # radio_bridge's default `watchdog`, s
 VISION_TIMEOUT = 0.2  # motion_controller's default `vision_timeout`, s
@@ -194,3 +202,34 @@ def test_killed_vision_stops_every_robot_within_the_vision_timeout_and_play_resu
     resumed = probe.full(after_ns=first)
     assert resumed and all(own_command(probe, p, i) for p in resumed for i in range(5))
     assert sum(max(abs(c.v_left), abs(c.v_right)) > MOVING for c in resumed[-1].commands) >= 2
+
+
+def test_recorder_finishes_its_bag_despite_more_stop_signals(tmp_path):
+    """Ctrl-C pressed again (or a second SIGINT) while the recorder closes its bag must not cut the
+    close short: the file keeps its summary."""
+    cmd = [sys.executable, "-m", "cmsoccer_control.bag_recorder_node", "--ros-args", "-p", f"folder:={tmp_path}"]
+    p = subprocess.Popen(cmd, cwd=ROOT, env=dict(os.environ, PYTHONUNBUFFERED="1"), stdout=subprocess.PIPE,
+                         stderr=subprocess.STDOUT, text=True)
+    try:
+        lines = []
+        for line in p.stdout:              # until it is recording (its file is open)
+            lines.append(line)
+            if "recording" in line:
+                break
+        p.send_signal(signal.SIGINT)
+        sent = 1
+        while p.poll() is None and sent < 5000:  # and keep sending while it shuts down
+            p.send_signal(signal.SIGINT)
+            sent += 1
+            time.sleep(0.001)
+        out = "".join(lines) + p.communicate(timeout=20)[0]
+    finally:
+        if p.poll() is None:
+            p.kill()
+            p.wait()
+    assert sent > 1
+    assert p.returncode == 0, out
+    (path,) = tmp_path.glob("*.mcap")
+    summary = bag.bag_summary(path)
+    assert summary is not None and summary.statistics is not None, out
+    assert "bag closed" in out
