@@ -2,7 +2,7 @@
 """Calibrate the weights of T_hat = w_d d + w_alpha alpha + w_gamma gamma in the simulator, through the real nodes.
 
     python bench/calibrate.py [--n 200] [--seed 11] [--limit 8] [--fit point|pose] [--dry-run]
-                              [--proposal] [--out FILE]
+                              [--ctrl k=v,...] [--out FILE]
 
 Drives yellow robot 0 (SimNode lockstep + VisionTrackerNode +
 MotionControllerNode with its default parameters + RadioBridgeNode, one
@@ -86,12 +86,13 @@ def main():
     ap.add_argument("--fit", choices=("point", "pose"), default="point", help="which time the weights fit")
     ap.add_argument("--out", default=str(bench.WEIGHTS_FILE), help="weights file to write")
     ap.add_argument("--dry-run", action="store_true", help="print the fit, write nothing")
-    ap.add_argument("--proposal", action="store_true", help="calibrate the proposed motion.py change "
-                    "(bench/motion.py install_proposal); use with --out elsewhere")
+    ap.add_argument("--ctrl", default="", help="MotionControllerNode parameters to calibrate with, e.g. c=0.25 "
+                    "(the default: the node's defaults)")
     args = ap.parse_args()
     t_wall = time.perf_counter()
-    if args.proposal:
-        bench.install_proposal(**bench.PROPOSAL)
+    for item in filter(None, args.ctrl.split(",")):
+        k, _, v = item.partition("=")
+        bench.EXTRA_CTRL[k] = bench.parse_value(v)
     before = load_weights(bench.WEIGHTS_FILE)
     pairs = bench.pose_pairs(args.n, args.seed)
     trials = [bench.PoseTrial(s, t, before, args.limit) for s, t in pairs]
@@ -118,7 +119,7 @@ def main():
     w, X, T = fits[args.fit]
     err_before, err_after = median_rel(before, X, T), median_rel(w, X, T)
     print(f"bench/calibrate.py: {args.n} random targets, seed {args.seed}, limit {args.limit:g} s, "
-          f"controller {'PROPOSAL ' + str(bench.PROPOSAL) if args.proposal else 'motion.py as it is'}, "
+          f"controller parameters {bench.EXTRA_CTRL or 'the defaults'}, "
           f"weights before ({bench.WEIGHTS_FILE.name}): w_d={before.w_d:g} w_alpha={before.w_alpha:g} "
           f"w_gamma={before.w_gamma:g}\n")
     print(table(["fitted time", "trials used", "w_d s/m", "w_alpha s/rad", "w_gamma s/rad",
@@ -133,7 +134,7 @@ def main():
             f"on N={len(T)} of {args.n} random targets (seed {args.seed}; the rest did not arrive within "
             f"{args.limit:g} s); median |T_hat-T|/T {err_before:.1%} with the previous weights, {err_after:.1%} "
             f"with these; command: {cmd.strip()}"
-            + (" [proposed motion.py change]" if args.proposal else ""))
+            )
     print(f"\n{line}")
     if args.dry_run:
         print("--dry-run: nothing written")
@@ -156,7 +157,7 @@ def main():
         ax.set_title(title, fontsize=8)
     fig.suptitle(f"T_hat calibration in the simulator (N = {len(T)})", fontsize=10)
     fig.tight_layout()
-    img = IMG / ("calibration_proposal.png" if args.proposal else "calibration.png")
+    img = IMG / "calibration.png"
     fig.savefig(img, dpi=110)
     progress(f"wrote {img}; wall {time.perf_counter() - t_wall:.0f} s")
 

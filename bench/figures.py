@@ -1,9 +1,9 @@
 #!/usr/bin/env python3
 """The paper's motion-control figures: simulator runs through the real nodes, recorded, drawn from the bags.
 
-    python bench/figures.py [--proposal] [--ctrl k=v,...] [--obstacle-lead S] [--weights FILE] [--seed S]
+    python bench/figures.py [--ctrl k=v,...] [--weights FILE] [--seed S]
                             [--only 3a,3b,5] [--bags DIR] [--img DIR]
-    python bench/figures.py --from-bags DIR [--proposal] [--only 3a,3b,5] [--img DIR]
+    python bench/figures.py --from-bags DIR [--only 3a,3b,5] [--img DIR]
 
   docs/img/fig3a_orientation.png  Fig. 3a: reaching the (still) ball with a specified
                                   orientation, to the right (theta* = 0), from three starts
@@ -27,9 +27,7 @@ only; --from-bags DIR redraws them without running the simulator.
 
 The field is drawn to scale (walls, goals, centre line), our robot's path
 with heading ticks every 0.1 s (and its outline every 0.5 s), obstacles with
-their clearance circles, the ball and its path. --proposal runs the proposed
-motion.py change (bench/motion.py install_proposal; bags and PNGs get a
-_proposal suffix); --ctrl and --obstacle-lead as in bench/motion.py.
+their clearance circles, the ball and its path. --ctrl as in bench/motion.py.
 """
 from __future__ import annotations
 
@@ -228,28 +226,22 @@ def main() -> None:
     ap.add_argument("--from-bags", metavar="DIR", help="only redraw the PNGs from the bags in DIR (no simulator)")
     ap.add_argument("--bags", default=str(BAGS), help="folder the runs are recorded to (default bags/figures)")
     ap.add_argument("--img", default=str(IMG), help="folder for the PNGs (default docs/img)")
-    ap.add_argument("--proposal", action="store_true", help="the proposed motion.py change (_proposal files)")
     ap.add_argument("--weights", default=str(bench.WEIGHTS_FILE))
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--only", default="3a,3b,5")
     ap.add_argument("--ctrl", default="", help="extra MotionControllerNode parameters, e.g. obstacle_clearance=0.22")
-    ap.add_argument("--obstacle-lead", type=float, default=0.0, help="s, see bench/motion.py")
     args = ap.parse_args()
     t0 = time.perf_counter()
-    suffix = "_proposal" if args.proposal else ""
+    suffix = ""
     figures = [f"fig{n}" for n in args.only.split(",") if n]
     unknown = [f for f in figures if f not in FIGURE_BAGS]
     if unknown:
         ap.error(f"--only: unknown figure(s) {unknown}; choose from 3a, 3b, 5")
     folder = Path(args.from_bags or args.bags)
     if not args.from_bags:
-        if args.proposal:
-            bench.install_proposal(**bench.PROPOSAL)
         for item in filter(None, args.ctrl.split(",")):
             k, _, v = item.partition("=")
-            bench.EXTRA_CTRL[k] = v.lower() == "true" if v.lower() in ("true", "false") else float(v)
-        if args.obstacle_lead > 0:
-            bench.install_obstacle_lead(args.obstacle_lead)
+            bench.EXTRA_CTRL[k] = bench.parse_value(v)
         global WEIGHTS_FILE
         WEIGHTS_FILE = args.weights
         weights = load_weights(args.weights)

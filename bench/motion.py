@@ -2,10 +2,10 @@
 """Motion control in the simulator, through the real nodes: go-to-pose, obstacles, moving ball, CPU.
 
     python bench/motion.py [--n N] [--only a,b,c,d] [--seed S] [--weights FILE] [--also-first K]
-                           [--proposal] [--ctrl k=v,...] [--obstacle-lead S]
+                           [--ctrl k=v,...] [--sim k=v,...]
 
-(--proposal, --ctrl and --obstacle-lead measure proposed changes in this
-process by monkeypatching; the repository's motion.py is not touched.)
+(--ctrl sets MotionControllerNode parameters, --sim SimNode parameters, for
+every graph: e.g. --ctrl c=0.25 or --sim preset=realistic.)
 
 Every trial runs in one in-process graph: SimNode (lockstep clock, opponent
 'none') + VisionTrackerNode + MotionControllerNode (yellow robot 0) +
@@ -94,15 +94,6 @@ X_IN, Y_IN = HALF_LENGTH - 0.18, HALF_WIDTH - 0.18
 
 # ------------------------------------------------------------------ baseline controller
 
-def stop_speed(s, decel, latency):
-    """Fastest speed that can still stop within s metres: braking at `decel` after `latency` s.
-
-    s = v latency + v^2 / (2 decel)  ->  v = decel (sqrt(latency^2 + 2 s / decel) - latency).
-    """
-    s = max(s, 0.0)
-    return decel * (math.sqrt(latency * latency + 2.0 * s / decel) - latency)
-
-
 def pursuit_then_turn(pose, target, turning=False, v_max=1.0, wheel_base=0.10, arrive=0.01, leave=0.05,
                       decel=1.5, latency=0.1, align_tol=math.radians(5.0)):
     """Baseline: pure pursuit to the point (x*, y*), then turn in place to theta*.
@@ -128,7 +119,7 @@ def pursuit_then_turn(pose, target, turning=False, v_max=1.0, wheel_base=0.10, a
         if abs(alpha) > 0.5 * math.pi:
             s = v_max * alpha / math.pi
             return -s, s, False
-        v = min(v_max, stop_speed(d - arrive, decel, latency))
+        v = min(v_max, M.stop_speed(d - arrive, decel, latency))
         omega = v * 2.0 * math.sin(alpha) / d
         v_l, v_r = v - 0.5 * omega * wheel_base, v + 0.5 * omega * wheel_base
         peak = max(abs(v_l), abs(v_r))
@@ -174,94 +165,6 @@ class PursuitNode(Node):
         out = TwistStamped(header=convert.header(ns, "base_link"))
         out.twist.linear.x, out.twist.angular.z = float(v), float(w)
         self.pub.publish(out)
-
-
-# ------------------------------------------------------------------ proposed motion.py change
-
-PROPOSAL = dict(turn_gain=4.0, decel=1.5, latency=0.1, wheel_base=0.10)
-
-
-def install_proposal(turn_gain=4.0, decel=1.5, latency=0.1, wheel_base=0.10):
-    """Monkeypatch cmsoccer_control.motion in this process with the change proposed for motion.py.
-
-    Measured, not applied to the repository: the nodes call motion.control_step,
-    which looks these functions up in the module at call time.
-
-    1. Eq. 1's rotation term is limited to turn_gain |alpha| (rad/s per rad):
-       v_l, v_r = v t -+ clip(v r, -(L/2) K |alpha|, (L/2) K |alpha|). Eq. 1's own
-       turn rate 2 v sin^2(alpha) / L reaches 20 rad/s at 1 m/s; with the
-       sim's 3 m/s^2 wheels (0.33 s to reverse a wheel) and ~0.1 s of loop
-       latency the heading overshoots by tens of degrees and weaves.
-    2. The stationary slow-down is a stop the robot can make: speed =
-       min(v_max, decel (sqrt(latency^2 + 2 d / decel) - latency)) instead of
-       the linear ramp v_max d / slow_radius, which asks for v_max^2 /
-       slow_radius = 6.7 m/s^2 at 15 cm (the robot then overshoots the point
-       and the theta' rule sends it round the target in circles). The speed
-       stays > 0 at d = arrive_radius, so the robot does arrive.
-    """
-    from cmsoccer_control import motion as mm
-
-    def wheel_velocities_for_direction(phi, theta, v):
-        alpha = wrap_angle(theta - phi)
-        ca, sa = math.cos(alpha), math.sin(alpha)
-        t, r = ca * abs(ca), sa * abs(sa)
-        cap = 0.5 * wheel_base * turn_gain * abs(alpha)
-        rot = max(-cap, min(cap, v * r))
-        return v * t - rot, v * t + rot
-
-    def _control_stationary(pose, target, obstacles, p):
-        goal = (float(target[0]), float(target[1]), float(target[2]))
-        d = math.hypot(goal[0] - pose[0], goal[1] - pose[1])
-        if d <= p.arrive_radius:
-            return orig_stationary(pose, goal, obstacles, p)
-        speed = min(p.v_max, stop_speed(d, decel, latency))
-        v_l, v_r, th1, th2 = mm._drive(pose, goal, obstacles, p, speed)
-        return mm.ControlOutput(v_l, v_r, th1, th2, mm.time_estimate(pose, goal, p.weights), None, "drive")
-
-    orig_stationary = mm._control_stationary
-    mm.wheel_velocities_for_direction = wheel_velocities_for_direction
-    mm._control_stationary = _control_stationary
-
-
-def install_obstacle_lead(lead=0.5, gate=0.15):
-    """Monkeypatch MotionControllerNode (this process): obstacles led by their velocity (proposal).
-
-    The node keeps the previous /vision/<opponent> points, matches each new
-    point to the nearest previous one within `gate` m, smooths the velocity
-    (EMA 0.5) and hands control_step each obstacle at p + v min(lead,
-    (D - 2 R) / v_max), D its distance from the robot: where it will be by
-    the time the robot gets there. Paper 3.2 treats obstacles as still.
-    """
-    node_cls = MotionControllerNode
-    orig_frame, orig_opp = node_cls.on_frame, node_cls.on_opponents
-
-    def on_opponents(self, msg):
-        orig_opp(self, msg)
-        ns = convert.ns_from_stamp(msg.header.stamp)
-        pts = self.opponents
-        prev = getattr(self, "_lead_prev", None)
-        vel = np.zeros_like(pts)
-        if prev is not None and len(pts) and len(prev[1]) and ns > prev[0]:
-            dt = (ns - prev[0]) / NS
-            d = np.linalg.norm(pts[:, None, :] - prev[1][None, :, :], axis=2)
-            j = np.argmin(d, axis=1)
-            ok = d[np.arange(len(pts)), j] <= gate
-            raw = (pts - prev[1][j]) / dt
-            vel[ok] = 0.5 * raw[ok] + 0.5 * prev[2][j][ok]
-        self._lead_prev = (ns, pts.copy(), vel)
-        me = getattr(self, "_lead_me", None)
-        if me is not None and len(pts):
-            dist = np.hypot(pts[:, 0] - me[0], pts[:, 1] - me[1])
-            tau = np.minimum(lead, np.maximum(dist - 2 * ROBOT_RADIUS, 0.0) / self.params.v_max)
-            self.opponents = pts + vel * tau[:, None]
-
-    def on_frame(self, msg):
-        poses = convert.poses_from_array(msg)
-        if len(poses) > self.p.robot_id and poses[self.p.robot_id].valid:
-            self._lead_me = poses[self.p.robot_id].as_tuple()
-        orig_frame(self, msg)
-
-    node_cls.on_opponents, node_cls.on_frame = on_opponents, on_frame
 
 
 # ------------------------------------------------------------------ the graph
@@ -1045,34 +948,24 @@ def main():
     ap.add_argument("--ctrl", default="", help="extra MotionControllerNode parameters for every configuration, "
                     "e.g. c=0.25,obstacle_clearance=0.22 (the baseline's obstacle_clearance 0 still wins)")
     ap.add_argument("--sim", default="", help="extra SimNode parameters for every graph, e.g. radio_drop=0.03")
-    ap.add_argument("--obstacle-lead", type=float, default=0.0,
-                    help="s: lead obstacles by their velocity (install_obstacle_lead, a proposal), 0 = off")
-    ap.add_argument("--proposal", action="store_true",
-                    help="measure the proposed motion.py change (install_proposal) instead of motion.py as it is")
     args = ap.parse_args()
-    if args.proposal:
-        install_proposal(**PROPOSAL)
     for item in filter(None, args.ctrl.split(",")):
         k, _, v = item.partition("=")
         EXTRA_CTRL[k] = parse_value(v)
     for item in filter(None, args.sim.split(",")):
         k, _, v = item.partition("=")
         EXTRA_SIM[k] = parse_value(v)
-    if args.obstacle_lead > 0:
-        install_obstacle_lead(args.obstacle_lead)
     only = set(args.only.split(","))
     weights = load_weights(args.weights)
     t0 = time.perf_counter()
     print(f"bench/motion.py --n {args.n} --only {args.only} --seed {args.seed}"
-          f"{' --proposal ' + str(PROPOSAL) if args.proposal else ' (motion.py as it is)'}"
           f"{' --ctrl ' + str(EXTRA_CTRL) if EXTRA_CTRL else ''}"
           f"{' --sim ' + str(EXTRA_SIM) if EXTRA_SIM else ''}"
-          f"{f' --obstacle-lead {args.obstacle_lead:g}' if args.obstacle_lead else ''}; weights {args.weights}: "
+          f"; weights {args.weights}: "
           f"w_d={weights.w_d:g} w_alpha={weights.w_alpha:g} w_gamma={weights.w_gamma:g}")
-    sfx = "_proposal" if args.proposal else ""
     if "a" in only:
         res = scenario_pose(args.n, args.seed, weights, args.weights)
-        report_pose(res, img=IMG / f"bench_motion_pose{sfx}.png")
+        report_pose(res, img=IMG / f"bench_motion_pose.png")
         if args.also_first:
             print(f"\n(first {args.also_first} trials of the same run)")
             report_pose(res, args.also_first)
@@ -1084,7 +977,7 @@ def main():
             report_obstacles(res, args.also_first)
     if "c" in only:
         res = scenario_ball(args.n, args.seed, weights, args.weights)
-        report_ball(res, img=IMG / f"bench_motion_ball{sfx}.png")
+        report_ball(res, img=IMG / f"bench_motion_ball.png")
         if args.also_first:
             print(f"\n(first {args.also_first} trials of the same run)")
             report_ball(res, args.also_first)
