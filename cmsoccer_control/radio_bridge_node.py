@@ -11,7 +11,9 @@ last command; ages are compared between stamps (the command's camera frame
 against the frame being answered), never against /clock, which in real time
 runs ahead of the frames by the whole vision + controller latency. With no
 frames at all (no frame tick received for `watchdog` - 1/rate of sim time), a
-sim-time timer sends the stop.
+sim-time timer sends the stop; it also waits for that much wall time, so that
+a burst of /clock (a real-time sim catching up several frames at once) does
+not stop robots whose frames are merely still in the vision tracker.
 """
 from __future__ import annotations
 
@@ -59,6 +61,7 @@ class RadioBridgeNode(Node):
         self.seq = 0
         self.last_finished_ns = -1
         self.last_tick_rx_ns: int | None = None  # sim time (/clock) when the newest frame tick arrived
+        self.last_tick_rx_wall = 0.0              # and CLOCK_MONOTONIC then
         self.sent: dict[int, tuple[float, float]] = {}
         self.stats = collections.Counter()
         self.packets: list[radio.RadioPacket] = []  # the last few, for tests and diagnostics
@@ -70,7 +73,9 @@ class RadioBridgeNode(Node):
         self.create_subscription(tick.type, tick.name, self.on_tick, tick.qos)
         self.wall = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(0.005, self.on_deadline_timer, clock=self.wall)
-        self.create_timer(p.watchdog / 2.0, self.on_watchdog_timer)  # sim time
+        # Sim time; as short as this, it runs at every /clock message (30 Hz), so the stop leaves at most one
+        # frame after the staleness limit.
+        self.create_timer(p.watchdog / 10.0, self.on_watchdog_timer)
 
     # --- frames ---------------------------------------------------------------------------------
     def on_cmd(self, robot_id: int, msg: TwistStamped) -> None:
@@ -95,6 +100,7 @@ class RadioBridgeNode(Node):
     def on_tick(self, msg) -> None:
         ns = convert.ns_from_stamp(msg.header.stamp)
         self.last_tick_rx_ns = self.get_clock().now().nanoseconds
+        self.last_tick_rx_wall = time.monotonic()
         if ns <= self.last_finished_ns:
             return
         expected = live_robots(self.latest, ns, self.watchdog_ns)
@@ -123,7 +129,8 @@ class RadioBridgeNode(Node):
         # commands (comparing them with /clock instead stopped healthy robots in real time, where the
         # clock leads the commands by the pipeline latency, and spent the rate limit on those stops).
         now = self.get_clock().now().nanoseconds
-        if self.last_tick_rx_ns is not None and now - self.last_tick_rx_ns <= self.watchdog_ns:
+        if self.last_tick_rx_ns is not None and (now - self.last_tick_rx_ns <= self.watchdog_ns or
+                                                 (time.monotonic() - self.last_tick_rx_wall) * NS <= self.watchdog_ns):
             return
         moving = [i for i, v in self.sent.items() if v != (0.0, 0.0)]
         if moving and self.limiter.allow(now / NS):
