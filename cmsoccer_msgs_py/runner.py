@@ -1,4 +1,13 @@
-"""The main() every node shares: --help, rclpy init, spin, Jazzy shutdown idiom."""
+"""The main() every node shares: --help, rclpy init, spin, Jazzy shutdown idiom.
+
+Stop signals: SIGINT and SIGTERM only set a flag that the spin loop checks
+between callbacks (rclpy's own signal handlers are not installed). Python's
+default SIGINT handling raises KeyboardInterrupt wherever the main thread
+happens to be, also inside a callback halfway through a bag writer's chunk:
+the recorder then wrote a summary that counted messages its chunks did not
+hold (1 bag in 20 Ctrl-Cs, bench/faults.py sigint). Once the loop has ended,
+further stop signals are ignored while the node is destroyed.
+"""
 from __future__ import annotations
 
 import argparse
@@ -8,6 +17,7 @@ import threading
 
 import rclpy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.signals import SignalHandlerOptions
 from rclpy.utilities import remove_ros_args
 
 
@@ -43,18 +53,19 @@ def run(node_factory, prog: str, description: str, params, args=None, extra_args
     finalised there).
     """
     ns = parse_help(prog, description, params, args, extra_args)
-    rclpy.init(args=args)
+    stop = _StopSignals()
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO if stop.installed else None)
     node = None
     try:
         node = node_factory(ns) if extra_args is not None else node_factory()
         done = getattr(node, "done", None)
         executor = SingleThreadedExecutor()
         executor.add_node(node)
-        # spin_once with a timeout, not spin(): under rclpy/Fast DDS the wake-up
-        # on a signal is sometimes lost (an idle node hung on 1 SIGINT in 72);
-        # a bounded wait re-checks rclpy.ok() at least 4 times a second.
-        while rclpy.ok() and not (done is not None and done.done()):
-            executor.spin_once(timeout_sec=0.25)
+        # spin_once with a timeout, not spin(): a stop signal only sets a flag (and under
+        # rclpy/Fast DDS a signal's wake-up was sometimes lost: an idle node hung on 1 SIGINT
+        # in 72); a bounded wait re-checks it 10 times a second.
+        while rclpy.ok() and stop.signum is None and not (done is not None and done.done()):
+            executor.spin_once(timeout_sec=0.1)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except ValueError as e:  # a bad parameter at start-up: one clear line, exit non-zero
@@ -72,10 +83,24 @@ def run(node_factory, prog: str, description: str, params, args=None, extra_args
     return 0
 
 
+class _StopSignals:
+    """SIGINT / SIGTERM -> `signum` (checked by the spin loop); only in the main thread."""
+
+    def __init__(self):
+        self.signum: int | None = None
+        self.installed = threading.current_thread() is threading.main_thread()
+        if self.installed:
+            for sig in (signal.SIGINT, signal.SIGTERM):
+                signal.signal(sig, self._on_signal)
+
+    def _on_signal(self, signum, frame) -> None:
+        self.signum = signum
+
+
 def _ignore_stop_signals() -> None:
-    """From here on a further Ctrl-C / SIGTERM is ignored: one raised inside destroy_node would cut it
-    short (a recorder's bag without its summary; seen when a stop signal came twice). SIGKILL still works,
-    and launch.sh sends it to a node that has not stopped within 5 s."""
+    """From here on a further Ctrl-C / SIGTERM is ignored: nothing may cut destroy_node short (a
+    recorder's bag without its summary; seen when a stop signal came twice, or in start-up before
+    the handlers above). SIGKILL still works, and launch.sh sends it to a node not stopped within 5 s."""
     if threading.current_thread() is threading.main_thread():
         for sig in (signal.SIGINT, signal.SIGTERM):
             signal.signal(sig, signal.SIG_IGN)

@@ -204,25 +204,61 @@ def test_killed_vision_stops_every_robot_within_the_vision_timeout_and_play_resu
     assert sum(max(abs(c.v_left), abs(c.v_right)) > MOVING for c in resumed[-1].commands) >= 2
 
 
-def test_recorder_finishes_its_bag_despite_more_stop_signals(tmp_path):
-    """Ctrl-C pressed again (or a second SIGINT) while the recorder closes its bag must not cut the
-    close short: the file keeps its summary."""
-    cmd = [sys.executable, "-m", "cmsoccer_control.bag_recorder_node", "--ros-args", "-p", f"folder:={tmp_path}"]
+class Camera(Node):
+    """Streams /clock and incompressible 200 KB frames: the recorder's chunks fill and flush all the time."""
+
+    def __init__(self, ctx):
+        super().__init__("fault_camera", context=ctx)
+        self.clock = self.create_publisher(topics.CLOCK.type, topics.CLOCK.name, topics.CLOCK.qos)
+        self.image = self.create_publisher(topics.CAMERA_IMAGE.type, topics.CAMERA_IMAGE.name, topics.IMAGE_QOS)
+        self.k = 0
+
+    def frame(self):
+        ns = self.k * NS // 30
+        self.k += 1
+        self.clock.publish(topics.CLOCK.type(clock=convert.stamp_from_ns(ns)))
+        img = topics.CAMERA_IMAGE.type(header=convert.header(ns), height=1, width=200_000, encoding="mono8",
+                                       step=200_000)
+        img.data = os.urandom(200_000)
+        self.image.publish(img)
+
+
+def mcap_counts(path):
+    """(statistics.message_count or None, messages an indexed read finds, messages a linear CRC-checked read finds)."""
+    from mcap.reader import make_reader
+    from mcap.records import Message
+    from mcap.stream_reader import StreamReader
+    with open(path, "rb") as f:
+        summary = make_reader(f, validate_crcs=True).get_summary()
+        f.seek(0)
+        indexed = sum(1 for _ in make_reader(f, validate_crcs=True).iter_messages()) if summary else 0
+    with open(path, "rb") as f:
+        linear = sum(isinstance(r, Message) for r in StreamReader(f, validate_crcs=True).records)
+    return (summary.statistics.message_count if summary and summary.statistics else None), indexed, linear
+
+
+def test_recorder_bag_is_whole_after_ctrl_c_while_writing_and_more_signals(executor, spin, ros_context, tmp_path):
+    """Ctrl-C lands while the recorder is busy writing (a KeyboardInterrupt raised inside the bag
+    writer once left a summary counting messages no chunk held), and keeps coming while it closes."""
+    cmd = [sys.executable, "-m", "cmsoccer_control.bag_recorder_node", "--ros-args", "-p", f"folder:={tmp_path}",
+           "-p", "image_every:=1"]
     p = subprocess.Popen(cmd, cwd=ROOT, env=dict(os.environ, PYTHONUNBUFFERED="1"), stdout=subprocess.PIPE,
                          stderr=subprocess.STDOUT, text=True)
     try:
-        lines = []
-        for line in p.stdout:              # until it is recording (its file is open)
-            lines.append(line)
-            if "recording" in line:
-                break
-        p.send_signal(signal.SIGINT)
-        sent = 1
-        while p.poll() is None and sent < 5000:  # and keep sending while it shuts down
+        cam = Camera(ros_context)
+        executor.add_node(cam)
+        assert spin(lambda: cam.image.get_subscription_count() >= 1 and cam.clock.get_subscription_count() >= 1,
+                    timeout=30.0), "the recorder never subscribed"
+        for _ in range(30):                  # it records
+            cam.frame()
+            executor.spin_once(timeout_sec=0.005)
+        sent = 0
+        while p.poll() is None and sent < 3000:  # Ctrl-C while frames keep coming, and again and again
             p.send_signal(signal.SIGINT)
             sent += 1
-            time.sleep(0.001)
-        out = "".join(lines) + p.communicate(timeout=20)[0]
+            cam.frame()
+            executor.spin_once(timeout_sec=0.002)
+        out = p.communicate(timeout=20)[0]
     finally:
         if p.poll() is None:
             p.kill()
@@ -230,6 +266,59 @@ def test_recorder_finishes_its_bag_despite_more_stop_signals(tmp_path):
     assert sent > 1
     assert p.returncode == 0, out
     (path,) = tmp_path.glob("*.mcap")
-    summary = bag.bag_summary(path)
-    assert summary is not None and summary.statistics is not None, out
+    stats, indexed, linear = mcap_counts(path)
+    assert stats is not None and stats > 0, out
+    assert stats == indexed == linear, (stats, indexed, linear)
     assert "bag closed" in out
+
+
+BUSY_NODE = """
+import sys
+from pathlib import Path
+from rclpy.node import Node
+from cmsoccer_msgs_py.runner import run
+
+FLAG = Path(sys.argv[1])
+
+class Busy(Node):
+    def __init__(self):
+        super().__init__("busy")
+        self.timer = self.create_timer(0.01, self.work)
+
+    def work(self):
+        self.timer.cancel()
+        print("callback started", flush=True)
+        n = 0
+        while not FLAG.exists():     # pure Python: a KeyboardInterrupt would land in here
+            n += 1
+        print("callback finished", flush=True)
+
+    def destroy_node(self):
+        print("destroyed", flush=True)
+        return super().destroy_node()
+
+raise SystemExit(run(Busy, "busy", "", [], sys.argv[:1]))
+"""
+
+
+def test_stop_signal_never_interrupts_a_running_callback(tmp_path):
+    """The runner turns SIGINT / SIGTERM into a flag the spin loop checks: a callback (a bag writer
+    halfway through a chunk) always finishes, then the node is destroyed and the process exits 0."""
+    flag = tmp_path / "go"
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        flag.unlink(missing_ok=True)
+        p = subprocess.Popen([sys.executable, "-c", BUSY_NODE, str(flag)], cwd=ROOT, stdout=subprocess.PIPE,
+                             stderr=subprocess.STDOUT, text=True)
+        try:
+            first = p.stdout.readline()
+            assert "callback started" in first, first + p.communicate(timeout=20)[0]
+            p.send_signal(sig)
+            time.sleep(0.2)   # (only so that the old behaviour, an exception in the loop, would show)
+            flag.touch()
+            out = first + p.communicate(timeout=20)[0]
+        finally:
+            if p.poll() is None:
+                p.kill()
+                p.wait()
+        assert p.returncode == 0, out
+        assert "callback finished" in out and "destroyed" in out and "Traceback" not in out, out
