@@ -63,7 +63,7 @@ __all__ = [
     "TimeWeights", "InterceptResult", "ControlParams", "ControlOutput",
     "wheel_velocities_for_direction", "wheel_velocities", "limit_turn", "stop_speed", "clearance_direction",
     "avoid_obstacles", "obstacle_velocities", "lead_obstacles", "time_estimate", "time_estimates", "sample_trajectory",
-    "intercept", "control_step", "twist_from_wheels", "wheels_from_twist",
+    "intercept", "final_approach", "control_step", "twist_from_wheels", "wheels_from_twist",
 ]
 
 
@@ -138,6 +138,11 @@ class ControlParams:
                              no faster than the robot can stop from
                              (`stop_speed`); 0 = full speed until arrival
     latency            s     loop delay the stopping distance allows for
+    approach_width     m     beyond the paper: a moving target closer than
+                             approach_reach ahead along theta* and within
+                             approach_width of that line is driven at
+                             along theta* itself (`final_approach`); 0 = off
+    approach_reach     m
     dt, horizon        s     time step and horizon of the t* search
     """
 
@@ -152,6 +157,8 @@ class ControlParams:
     wheel_base: float = 0.10
     decel: float = 1.5
     latency: float = 0.1
+    approach_width: float = 0.0
+    approach_reach: float = 0.3
     dt: float = 1.0 / 30.0
     horizon: float = 3.0
 
@@ -162,6 +169,7 @@ class ControlOutput:
 
     reason: 'drive' (stationary target), 'align' (turning in place to
     theta*), 'arrived' (stopped), 'intercept' (moving target, t* found),
+    'final_approach' (moving target, lined up behind it: along theta*),
     'no_intercept_chase_last' (moving target, no t* within the horizon:
     drive at v_max to the last predicted point).
     """
@@ -566,8 +574,35 @@ def _control_stationary(pose, target, obstacles, p: ControlParams) -> ControlOut
     return ControlOutput(v_l, v_r, th1, th2, t_hat, None, "drive")
 
 
+def final_approach(pose: Pose, target: Sequence[float], width: float, reach: float) -> Optional[float]:
+    """Beyond the paper: theta* once the robot is lined up behind a moving target.
+
+    The target is `along` ahead of the robot on the line through it with
+    direction theta* and `across` to the side of it. With 0 < along <= reach
+    and |across| <= width, returns theta*: the robot drives straight on along
+    theta* and meets the target with its front, facing theta*. (Eq. 1 with
+    theta' alone steers at theta + gamma, so the heading is still 2 gamma off
+    theta* when its front meets a ball.) Otherwise None (width <= 0: never).
+    """
+    if width <= 0.0:
+        return None
+    dx, dy = target[0] - pose[0], target[1] - pose[1]
+    c, s = math.cos(target[2]), math.sin(target[2])
+    along, across = dx * c + dy * s, -dx * s + dy * c
+    if 0.0 < along <= reach and abs(across) <= width:
+        return wrap_angle(target[2])
+    return None
+
+
 def _control_moving(pose, f, obstacles, p: ControlParams) -> ControlOutput:
     res = intercept(pose, f, p.weights, p.dt, p.horizon, p.v_max)
+    th = final_approach(pose, res.target, p.approach_width, p.approach_reach)
+    if th is not None:
+        d = math.hypot(res.target[0] - pose[0], res.target[1] - pose[1])
+        th2 = avoid_obstacles(pose, th, obstacles, p.obstacle_clearance, max_range=d, target_xy=res.target)
+        v_l, v_r = wheel_velocities_for_direction(pose[2], th2, res.speed)
+        v_l, v_r = limit_turn(v_l, v_r, wrap_angle(th2 - pose[2]), p.turn_gain, p.wheel_base)
+        return ControlOutput(v_l, v_r, th, th2, res.t_hat, res.t_star, "final_approach")
     v_l, v_r, th1, th2 = _drive(pose, res.target, obstacles, p, res.speed)
     reason = "intercept" if res.found else "no_intercept_chase_last"
     return ControlOutput(v_l, v_r, th1, th2, res.t_hat, res.t_star, reason)

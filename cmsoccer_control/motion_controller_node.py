@@ -20,6 +20,7 @@ from cmsoccer_control.motion import (ControlParams, control_step, lead_obstacles
 from cmsoccer_control.weights import load_weights
 from cmsoccer_msgs_py import convert, topics
 from cmsoccer_msgs_py.field import ROBOT_RADIUS, TEAMS, other_team
+from cmsoccer_msgs_py.logonce import OncePerKind
 from cmsoccer_msgs_py.params import Param, declare_all
 from cmsoccer_msgs_py.paths import config_file
 from cmsoccer_msgs_py.runner import run
@@ -44,6 +45,9 @@ PARAMS = [
     Param("wheel_base", 0.10, "wheel base L: turn rate cap and wheel speeds -> cmd_vel, m", 0.02, 0.5),
     Param("target_timeout", 0.5, "s of sim time without a new target before stopping (0 = never)", 0.0, 60.0),
     Param("vision_timeout", 0.2, "s without seeing itself before stopping", 0.0, 10.0),
+    Param("approach_width", 0.0, "moving target lined up within this of the theta* line: drive along theta* "
+          "(beyond the paper; 0 = off), m", 0.0, 0.5),
+    Param("approach_reach", 0.3, "... and at most this far ahead, m", 0.0, 2.0),
     Param("obstacle_lead", 0.5, "s: steer round where other robots will be, up to this far ahead "
           "(beyond the paper; 0 = still obstacles as in 3.2)", 0.0, 5.0),
     Param("horizon", 3.0, "horizon of the t* search, s", 0.1, 10.0),
@@ -59,7 +63,8 @@ class MotionControllerNode(Node):
         self.params = ControlParams(v_max=p.v_max, c=p.c, obstacle_clearance=p.obstacle_clearance,
                                     weights=weights, final_align=p.final_align, arrive_radius=p.arrive_radius,
                                     turn_gain=p.turn_gain, wheel_base=p.wheel_base, decel=p.decel,
-                                    latency=p.latency, horizon=p.horizon)
+                                    latency=p.latency, approach_width=p.approach_width,
+                                    approach_reach=p.approach_reach, horizon=p.horizon)
         self.target_msg = None
         self.target_rx_ns = None
         self.last_seen_ns = None
@@ -68,6 +73,7 @@ class MotionControllerNode(Node):
         self.mates = (None, np.zeros((0, 2)), np.zeros((0, 2)))
         self.stop_reason = None
         self.last_output = None
+        self.rejections = OncePerKind(self.get_logger())
         self.pub = self.create_publisher(TwistStamped, "cmd_vel", topics.STATE_QOS)
         self.create_subscription(topics.robot_target(p.team, p.robot_id).type, "target", self.on_target,
                                  topics.STATE_QOS)
@@ -119,15 +125,19 @@ class MotionControllerNode(Node):
             return
         try:
             target = convert.target_from_path(self.target_msg, ns, self.params.dt, self.params.horizon)
-        except ValueError as e:
-            self.target_msg = None
-            self.get_logger().error(f"bad target: {e}; stopping")
+        except ValueError as e:  # kept: a steady bad target is rejected every frame, logged once per kind
+            self.rejections(f"target_{getattr(e, 'kind', 'invalid')}", f"bad target: {e}; stopping")
             self._stop(ns, "bad target")
             return
         pose = me.as_tuple()
         obstacles = np.vstack([lead_obstacles(pose, pts, vel, self.params.v_max, self.p.obstacle_lead)
                                for _, pts, vel in (self.mates, self.opponents)])
-        out = control_step(pose, target, obstacles, self.params)
+        try:
+            out = control_step(pose, target, obstacles, self.params)
+        except (ArithmeticError, ValueError) as e:
+            self.rejections(f"control_{type(e).__name__}", f"control_step failed: {e!r}; stopping")
+            self._stop(ns, "control error")
+            return
         if self.stop_reason is not None:
             self.get_logger().info(f"moving again ({out.reason})")
             self.stop_reason = None

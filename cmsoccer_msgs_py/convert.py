@@ -15,7 +15,9 @@ from nav_msgs.msg import Odometry
 from sensor_msgs.msg import CameraInfo, Image
 from std_msgs.msg import Header
 
-from cmsoccer_msgs_py.field import FRAME_ID
+from cmsoccer_msgs_py.field import FRAME_ID, HALF_LENGTH, HALF_WIDTH
+
+TARGET_MARGIN = 1.0   # m beyond the field's half-length / half-width that a target may lie
 from cmsoccer_msgs_py.types import BallState, CameraModel, Pose2D
 
 NS = 1_000_000_000
@@ -172,20 +174,28 @@ def target_from_path(msg, now_ns: int, dt: float, horizon: float):
     One pose: the stationary tuple (x*, y*, theta*). Several: f(t) resampled
     on t = k dt, k = 0..round(horizon/dt), t relative to `now_ns` (linear in
     x, y and unwrapped theta; held constant beyond the ends), as an (N, 3)
-    array. ValueError for an empty path or a non-finite value.
+    array. `Rejected` (a ValueError naming its kind) for an empty path, a
+    frame other than 'field' (the path's, or a pose's unless empty), a
+    non-finite value, a point more than TARGET_MARGIN outside the field, or
+    stamps that do not increase.
     """
     n = len(msg.poses)
     if n == 0:
-        raise ValueError("empty target path")
+        raise Rejected("empty", "empty target path")
+    frames = {msg.header.frame_id} | {p.header.frame_id for p in msg.poses if p.header.frame_id}
+    if frames != {FRAME_ID}:
+        raise Rejected("frame", f"target in frame(s) {sorted(frames)}, not '{FRAME_ID}'")
     xyz = np.array([(p.pose.position.x, p.pose.position.y, yaw_from_quaternion(p.pose.orientation))
                     for p in msg.poses], dtype=float)
     if not np.all(np.isfinite(xyz)):
-        raise ValueError("target path has a non-finite pose")
+        raise Rejected("non_finite", "target path has a non-finite pose")
+    if np.any(np.abs(xyz[:, 0]) > HALF_LENGTH + TARGET_MARGIN) or np.any(np.abs(xyz[:, 1]) > HALF_WIDTH + TARGET_MARGIN):
+        raise Rejected("outside", f"target more than {TARGET_MARGIN:g} m outside the field")
     if n == 1:
         return tuple(float(v) for v in xyz[0])
     t = np.array([ns_from_stamp(p.header.stamp) - now_ns for p in msg.poses], dtype=float) / NS
     if np.any(np.diff(t) <= 0):
-        raise ValueError("target path stamps are not increasing")
+        raise Rejected("stamps", "target path stamps are not increasing")
     grid = np.arange(round(horizon / dt) + 1) * dt
     th = np.unwrap(xyz[:, 2])
     out = np.column_stack([np.interp(grid, t, xyz[:, 0]), np.interp(grid, t, xyz[:, 1]),

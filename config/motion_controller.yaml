@@ -31,6 +31,10 @@
     target_timeout: 0.5
     # s without seeing itself before stopping [0.0, 10.0]
     vision_timeout: 0.2
+    # moving target lined up within this of the theta* line: drive along theta* (beyond the paper; 0 = off), m [0.0, 0.5]
+    approach_width: 0.0
+    # ... and at most this far ahead, m [0.0, 2.0]
+    approach_reach: 0.3
     # s: steer round where other robots will be, up to this far ahead (beyond the paper; 0 = still obstacles as in 3.2) [0.0, 5.0]
     obstacle_lead: 0.5
     # horizon of the t* search, s [0.1, 10.0]

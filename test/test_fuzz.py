@@ -341,10 +341,6 @@ def drive_fuzz(executor, spin, ctx, n, huge, seed):
     return node, world, ear
 
 
-@pytest.mark.xfail(raises=OverflowError, strict=True, reason=(
-    "motion_controller_node.on_frame lets OverflowError escape: a finite but huge target (e.g. x = 1e300) "
-    "passes convert.target_from_path and overflows in motion._cones ((ox - target_xy[0]) ** 2); "
-    "motion_controller_node.py must reject targets outside the field (or catch the core's arithmetic errors)"))
 def test_motion_controller_survives_fuzzed_targets(executor, spin, ros_context):
     node, world, _ = drive_fuzz(executor, spin, ros_context, n=300, huge=True, seed=1)
     assert len(world.cmds) >= 300
@@ -358,11 +354,6 @@ def test_motion_controller_survives_fuzzed_finite_sized_targets(executor, spin, 
     assert all(math.isfinite(c.twist.linear.x) and math.isfinite(c.twist.angular.z) for c in world.cmds)
 
 
-@pytest.mark.xfail(raises=AssertionError, strict=True, reason=(
-    "motion_controller_node.on_frame logs 'bad target: ...' at error level for every bad message, and "
-    "_stop's warning alternates 'bad target' / 'no target yet' on every frame while the team keeps sending "
-    "the same bad target; each kind of target rejection must be logged once (e.g. "
-    "cmsoccer_msgs_py.logonce.OncePerKind keyed by the reason) and a steady bad target must not log per frame"))
 def test_motion_controller_logs_each_kind_of_bad_target_once(executor, spin, ros_context):
     node, world, ear = drive_fuzz(executor, spin, ros_context, n=120, huge=False, seed=3)
     errors = ear.of("motion_controller", Log.ERROR)
@@ -384,9 +375,6 @@ def test_motion_controller_logs_each_kind_of_bad_target_once(executor, spin, ros
     assert lines <= 3, f"{lines} warning/error lines for 60 frames of the same NaN target"
 
 
-@pytest.mark.xfail(raises=AssertionError, strict=True, reason=(
-    "a target whose Path (or pose) frame_id is not 'field' is driven to as if it were in the field frame; "
-    "motion_controller_node.on_frame (or convert.target_from_path) must reject it, stop, and log it once"))
 def test_motion_controller_rejects_a_target_in_another_frame(executor, spin, ros_context):
     node, world = start(executor, spin, ros_context)
     for k, frame in enumerate(["map", "base_link"], start=1):

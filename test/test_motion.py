@@ -13,6 +13,7 @@ from cmsoccer_control.motion import (
     avoid_obstacles,
     clearance_direction,
     control_step,
+    final_approach,
     intercept,
     lead_obstacles,
     limit_turn,
@@ -513,3 +514,25 @@ def test_lead_obstacles_moves_along_velocity_by_reach_time():
     assert led[1] == pytest.approx(pts[1])                         # touching: no lead
     assert led[2] == pytest.approx([3.0, 0.5])                     # capped at `lead`
     assert lead_obstacles(pose, pts, vel, 1.0, 0.0) == pytest.approx(pts)
+
+
+# ------------------------------------------------------ final approach
+
+def test_final_approach_only_when_lined_up_behind():
+    target = (1.0, 0.0, 0.0)                                         # facing +x
+    assert final_approach((0.8, 0.03, 2.0), target, 0.06, 0.4) == pytest.approx(0.0)
+    assert final_approach((0.8, 0.10, 0.0), target, 0.06, 0.4) is None    # too far to the side
+    assert final_approach((0.5, 0.0, 0.0), target, 0.06, 0.4) is None     # too far behind
+    assert final_approach((1.2, 0.0, 0.0), target, 0.06, 0.4) is None     # in front of it
+    assert final_approach((0.8, 0.0, 0.0), target, 0.0, 0.4) is None      # off
+    up = (0.0, 1.0, math.pi / 2)
+    assert final_approach((0.02, 0.7, 0.0), up, 0.06, 0.4) == pytest.approx(math.pi / 2)
+
+
+def test_control_step_final_approach_drives_along_theta_star():
+    p = ControlParams(approach_width=0.06, approach_reach=0.4)
+    f = np.array([(1.0 + 0.2 * k * DT, 0.0, 0.0) for k in range(91)])  # rolling away along +x
+    out = control_step((0.8, 0.03, 0.0), f, (), p)
+    assert out.reason == "final_approach" and out.theta_prime == pytest.approx(0.0)
+    assert out.v_l == pytest.approx(out.v_r) and out.v_l > 0             # straight on, facing theta*
+    assert control_step((0.8, 0.03, 0.0), f, (), ControlParams()).reason != "final_approach"
