@@ -169,6 +169,22 @@ class Launch:
         return "".join(self.lines)
 
 
+def restart(procs, launch, name, log):
+    """Start `name` again with launch.sh's command line (faulthandler on: see `stuck`)."""
+    return procs.spawn(launch.command(name), log, env=dict(os.environ, PYTHONFAULTHANDLER="1"))
+
+
+def stuck(p: subprocess.Popen, log: Path, what: str) -> None:
+    """A restarted node that never answered: SIGABRT makes faulthandler write every thread's stack to its log."""
+    progress(f"{what}: nothing from pid {p.pid} within 30 s; its stacks (SIGABRT) go to {log}")
+    if p.poll() is None:
+        os.kill(p.pid, signal.SIGABRT)
+        try:
+            p.wait(timeout=5.0)
+        except subprocess.TimeoutExpired:
+            pass
+
+
 def wait_for(pred, timeout: float, step: float = 0.05) -> bool:
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
@@ -432,10 +448,12 @@ def controller_trials(procs, tmp, a):
             t_restart = time.monotonic()
             s_restart = probe.sim_ns_at(t_restart)
             log = launch.run / f"{name}.restart{k + 1}.log"
-            restarted[victim] = procs.spawn(launch.command(name), log)
+            restarted[victim] = restart(procs, launch, name, log)
             progress(f"trial {k + 1}: restarted {name} (pid {restarted[victim].pid})")
             wait_for(lambda: any(t > t_restart for t, *_ in probe.cmds[victim][-3:]), 30.0, 0.01)
             t_first = next((t for t, *_ in list(probe.cmds[victim]) if t > t_restart), None)
+            if t_first is None:
+                stuck(restarted[victim], log, f"trial {k + 1}")
 
             def resumed():
                 return next(((t, p) for t, p in probe.full(after_ns=s_restart)
@@ -470,7 +488,7 @@ def controller_trials(procs, tmp, a):
           f"from its own command line; {a.down:g} s down; {load0} at the start, {load()} at the end; "
           f"sim realtime overruns {overruns}\n")
     print(table(["trial", "robot", "watchdog: stop stamp - last cmd stamp, sim ms", "kill -> stop packet, wall ms",
-                 "kill -> at rest (truth), sim ms", "stays stopped", "restart -> first cmd_vel, wall ms",
+                 "kill -> at rest (truth), sim ms", "stays stopped", "restart -> first cmd_vel at the probe, wall ms",
                  "restart -> driving again, wall ms", "its commands replaced after", "victim",
                  "others' commands replaced while down", "same, healthy baseline", "others",
                  "packet lag after exposure p50 / p95, ms"], rows))
@@ -506,7 +524,7 @@ def vision_trials(procs, tmp, a):
             stop = next(((t, p) for t, p in down if all(speed(c) == 0.0 for c in p.commands)), None)
             stays = stop is not None and all(all(speed(c) == 0.0 for c in p.commands) for t, p in down if t >= stop[0])
             rests = [probe.at_rest_by(i, s_kill, s_kill + 2 * NS) for i in moving]
-            rest = max(rests) if rests and all(r is not None for r in rests) else None
+            rested = [r for r in rests if r is not None]   # (an opponent may push a stopped robot on)
             blind_cmds = sum(1 for i in range(5) for t, s, *_ in list(probe.cmds[i]) if s > t_last)
             base = probe.replaced(t_kill - a.down, t_kill, range(5))
             lag = probe.lag_ms(t_kill - a.down, t_kill)
@@ -514,10 +532,12 @@ def vision_trials(procs, tmp, a):
             t_restart = time.monotonic()
             s_restart = probe.sim_ns_at(t_restart)
             log = launch.run / f"vision_tracker.restart{k + 1}.log"
-            restarted = procs.spawn(launch.command("vision_tracker"), log)
+            restarted = restart(procs, launch, "vision_tracker", log)
             progress(f"trial {k + 1}: restarted vision_tracker (pid {restarted.pid})")
             wait_for(lambda: any(t > t_restart for t, _ in probe.frames[-3:]), 30.0, 0.01)
             t_frame = next((t for t, _ in list(probe.frames) if t > t_restart), None)
+            if t_frame is None:
+                stuck(restarted, log, f"trial {k + 1}")
 
             def resumed():
                 return next(((t, p) for t, p in probe.full(after_ns=s_restart)
@@ -528,11 +548,11 @@ def vision_trials(procs, tmp, a):
             after = probe.replaced(back[0], time.monotonic(), range(5)) if back else (0, 0)
 
             lat = (stop[1].stamp_ns - t_last) / NS if stop else None
-            ok = bool(stop is not None and lat <= VISION_TIMEOUT and stays and rest is not None and back)
+            ok = bool(stop is not None and lat <= VISION_TIMEOUT and stays and back)
             ok_all &= ok
             rows.append([k + 1, len(moving), ms(lat), ms(stop[0] - t_kill if stop else None),
-                         ms((rest - s_kill) / NS if rest is not None else None), "yes" if stays else "NO",
-                         blind_cmds, ms(t_frame - t_restart if t_frame else None),
+                         f"{len(rested)} of {len(moving)}, last {ms((max(rested) - s_kill) / NS) if rested else '-'}",
+                         "yes" if stays else "NO", blind_cmds, ms(t_frame - t_restart if t_frame else None),
                          ms(back[0] - t_restart if back else None), pct(*after), pct(*base),
                          f"{lag[0]:.0f} / {lag[1]:.0f}", check(ok)])
             trials.append(dict(s_kill=s_kill, s_stop=probe.sim_ns_at(stop[0]) if stop else None,
@@ -549,8 +569,8 @@ def vision_trials(procs, tmp, a):
     print(f"\nThe vision tracker SIGKILLed in a real-time match, then restarted; {a.down:g} s down; "
           f"{load0} at the start, {load()} at the end; sim realtime overruns {overruns}\n")
     print(table(["trial", "robots driving", "stop stamp - last frame stamp, sim ms", "kill -> stop packet, wall ms",
-                 "kill -> all at rest (truth), sim ms", "stays stopped", "cmd_vel while blind",
-                 "restart -> first frame, wall ms", "restart -> driving again, wall ms",
+                 "at rest (truth) within 2 s, last after the kill, sim ms", "stays stopped", "cmd_vel while blind",
+                 "restart -> first frame at the probe, wall ms", "restart -> driving again, wall ms",
                  "commands replaced after restart", "same, healthy baseline", "packet lag p50 / p95, ms",
                  "result"], rows))
     if trials:
