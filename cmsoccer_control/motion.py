@@ -147,7 +147,7 @@ class ControlParams:
     """
 
     v_max: float = 1.0
-    c: float = 0.10
+    c: float = 0.50
     obstacle_clearance: float = 2.0 * ROBOT_RADIUS + 0.04
     weights: TimeWeights = TimeWeights()
     final_align: bool = True
@@ -157,8 +157,8 @@ class ControlParams:
     wheel_base: float = 0.10
     decel: float = 1.5
     latency: float = 0.1
-    approach_width: float = 0.0
-    approach_reach: float = 0.3
+    approach_width: float = 0.08
+    approach_reach: float = 0.6
     dt: float = 1.0 / 30.0
     horizon: float = 3.0
 

@@ -31,7 +31,8 @@ PARAMS = [
     Param("team", "yellow", "our team", choices=TEAMS),
     Param("robot_id", 0, "which of our robots this controller drives", 0, 4),
     Param("v_max", 1.0, "top wheel speed, m/s", 0.05, 5.0),
-    Param("c", 0.10, "clearance c of the theta' rule (paper 3.1), m", 0.0, 1.0),
+    Param("c", 0.50, "clearance c of the theta' rule (paper 3.1; 0.5 measured best for a rolling ball), m",
+          0.0, 1.0),
     Param("obstacle_clearance", 2.0 * ROBOT_RADIUS + 0.04, "clearance circle radius around obstacles, m",
           0.0, 1.0),
     Param("final_align", True, "turn in place to theta* at the point (beyond the paper)"),
@@ -45,9 +46,9 @@ PARAMS = [
     Param("wheel_base", 0.10, "wheel base L: turn rate cap and wheel speeds -> cmd_vel, m", 0.02, 0.5),
     Param("target_timeout", 0.5, "s of sim time without a new target before stopping (0 = never)", 0.0, 60.0),
     Param("vision_timeout", 0.2, "s without seeing itself before stopping", 0.0, 10.0),
-    Param("approach_width", 0.0, "moving target lined up within this of the theta* line: drive along theta* "
+    Param("approach_width", 0.08, "moving target lined up within this of the theta* line: drive along theta* "
           "(beyond the paper; 0 = off), m", 0.0, 0.5),
-    Param("approach_reach", 0.3, "... and at most this far ahead, m", 0.0, 2.0),
+    Param("approach_reach", 0.6, "... and at most this far ahead, m", 0.0, 2.0),
     Param("obstacle_lead", 0.5, "s: steer round where other robots will be, up to this far ahead "
           "(beyond the paper; 0 = still obstacles as in 3.2)", 0.0, 5.0),
     Param("horizon", 3.0, "horizon of the t* search, s", 0.1, 10.0),
@@ -74,12 +75,15 @@ class MotionControllerNode(Node):
         self.stop_reason = None
         self.last_output = None
         self.rejections = OncePerKind(self.get_logger())
+        self.frame_rx_ns = None    # clock time the newest /vision frame arrived
         self.pub = self.create_publisher(TwistStamped, "cmd_vel", topics.STATE_QOS)
         self.create_subscription(topics.robot_target(p.team, p.robot_id).type, "target", self.on_target,
                                  topics.STATE_QOS)
         ours, theirs = topics.vision_team(p.team), topics.vision_team(other_team(p.team))
         self.create_subscription(theirs.type, theirs.name, self.on_opponents, theirs.qos)
         self.create_subscription(ours.type, ours.name, self.on_frame, ours.qos)
+        if p.vision_timeout > 0:  # frames stop coming (tracker dead): stop without waiting for one
+            self.create_timer(min(0.05, p.vision_timeout / 2), self.on_watchdog)
         self.get_logger().info(f"robot {p.team} {p.robot_id}: w_d={weights.w_d:g} w_alpha={weights.w_alpha:g} "
                                f"w_gamma={weights.w_gamma:g}, publishing {self.pub.topic_name}")
 
@@ -98,9 +102,17 @@ class MotionControllerNode(Node):
         pts = np.array([q for q in pts if all(map(math.isfinite, q))]).reshape(-1, 2)
         self.opponents = self._track(self.opponents, convert.ns_from_stamp(msg.header.stamp), pts)
 
+    def on_watchdog(self) -> None:
+        """No /vision frame for vision_timeout: publish one stop (stamped with the clock)."""
+        now = self.get_clock().now().nanoseconds
+        if (self.frame_rx_ns is not None and self.last_output is not None
+                and now - self.frame_rx_ns > self.p.vision_timeout * NS):
+            self._stop(now, "no /vision frames")
+
     def on_frame(self, msg) -> None:
         """One camera frame: compute and publish this robot's command, stamped with the frame."""
         ns = convert.ns_from_stamp(msg.header.stamp)
+        self.frame_rx_ns = self.get_clock().now().nanoseconds
         poses = convert.poses_from_array(msg)
         if len(poses) <= self.p.robot_id:
             self._stop(ns, f"/vision/{self.p.team} has {len(poses)} poses, no robot {self.p.robot_id}")

@@ -9,8 +9,8 @@
     robot_id: 0
     # top wheel speed, m/s [0.05, 5.0]
     v_max: 1.0
-    # clearance c of the theta' rule (paper 3.1), m [0.0, 1.0]
-    c: 0.1
+    # clearance c of the theta' rule (paper 3.1; 0.5 measured best for a rolling ball), m [0.0, 1.0]
+    c: 0.5
     # clearance circle radius around obstacles, m [0.0, 1.0]
     obstacle_clearance: 0.16
     # turn in place to theta* at the point (beyond the paper)
@@ -32,9 +32,9 @@
     # s without seeing itself before stopping [0.0, 10.0]
     vision_timeout: 0.2
     # moving target lined up within this of the theta* line: drive along theta* (beyond the paper; 0 = off), m [0.0, 0.5]
-    approach_width: 0.0
+    approach_width: 0.08
     # ... and at most this far ahead, m [0.0, 2.0]
-    approach_reach: 0.3
+    approach_reach: 0.6
     # s: steer round where other robots will be, up to this far ahead (beyond the paper; 0 = still obstacles as in 3.2) [0.0, 5.0]
     obstacle_lead: 0.5
     # horizon of the t* search, s [0.1, 10.0]

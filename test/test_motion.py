@@ -483,7 +483,7 @@ def test_kinematic_intercepts_rolling_ball():
         p0 = tuple(ball_p + ball_v * k * DT)
         f = lambda t, p0=p0: (p0[0] + ball_v[0] * t, p0[1] + ball_v[1] * t, 0.0)
         out = control_step(pose, f)
-        assert out.reason == "intercept"
+        assert out.reason in ("intercept", "final_approach")
         pose = step_unicycle(pose, out.v_l, out.v_r)
         if math.hypot(pose[0] - p0[0], pose[1] - p0[1]) <= ROBOT_RADIUS + BALL_RADIUS:
             hit = True
@@ -535,4 +535,4 @@ def test_control_step_final_approach_drives_along_theta_star():
     out = control_step((0.8, 0.03, 0.0), f, (), p)
     assert out.reason == "final_approach" and out.theta_prime == pytest.approx(0.0)
     assert out.v_l == pytest.approx(out.v_r) and out.v_l > 0             # straight on, facing theta*
-    assert control_step((0.8, 0.03, 0.0), f, (), ControlParams()).reason != "final_approach"
+    assert control_step((0.8, 0.03, 0.0), f, (), ControlParams(approach_width=0.0)).reason != "final_approach"

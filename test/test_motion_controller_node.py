@@ -133,7 +133,7 @@ def test_params_file_loads_for_a_namespaced_controller():
     rclpy.init(context=ctx, args=["--ros-args", "--params-file", str(cfg), "-p", "v_max:=0.7"])
     try:
         node = MotionControllerNode(context=ctx, namespace=ROBOT)
-        assert node.p.v_max == 0.7 and node.p.c == 0.10
+        assert node.p.v_max == 0.7 and node.p.c == 0.50
         node.destroy_node()
     finally:
         rclpy.try_shutdown(context=ctx)
