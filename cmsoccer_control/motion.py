@@ -62,6 +62,7 @@ _MIN_SPEED_FRACTION = 1e-3  # intercept speed floor, keeps it in (0, v_max]
 __all__ = [
     "TimeWeights", "InterceptResult", "ControlParams", "ControlOutput",
     "wheel_velocities_for_direction", "wheel_velocities", "limit_turn", "stop_speed", "clearance_direction",
+    "clearance_room",
     "avoid_obstacles", "obstacle_velocities", "lead_obstacles", "time_estimate", "time_estimates", "sample_trajectory",
     "intercept", "final_approach", "control_step", "twist_from_wheels", "wheels_from_twist",
 ]
@@ -143,6 +144,8 @@ class ControlParams:
                              approach_width of that line is driven at
                              along theta* itself (`final_approach`); 0 = off
     approach_reach     m
+    field              m     (half length, half width) of the field, for
+                             `clearance_room`; None = no walls
     dt, horizon        s     time step and horizon of the t* search
     """
 
@@ -159,6 +162,7 @@ class ControlParams:
     latency: float = 0.1
     approach_width: float = 0.08
     approach_reach: float = 0.6
+    field: Optional[Tuple[float, float]] = None
     dt: float = 1.0 / 30.0
     horizon: float = 3.0
 
@@ -269,6 +273,27 @@ def clearance_direction(pose: Pose, target: Sequence[float], c: float) -> float:
     theta = math.atan2(dy, dx)
     gamma = wrap_angle(theta - target[2])
     return wrap_angle(theta + math.copysign(min(abs(gamma), math.atan2(c, d)), gamma))
+
+
+def clearance_room(target: Sequence[float], c: float, half_extent: Optional[Tuple[float, float]],
+                   c_min: float = 0.10) -> float:
+    """Beyond the paper: c limited by the room behind the target.
+
+    The theta' rule swings the robot round the target about c away from it
+    and brings it in from behind (against theta*). Against a wall there is
+    no room for that: c is limited to the distance from the target to the
+    field's edge (|x| <= half_extent[0], |y| <= half_extent[1]) going back
+    along -theta*, less a robot radius, but not below c_min (or c, if
+    smaller). half_extent None: c.
+    """
+    if half_extent is None:
+        return c
+    ux, uy = -math.cos(target[2]), -math.sin(target[2])
+    room = math.inf
+    for p, u, h in ((target[0], ux, half_extent[0]), (target[1], uy, half_extent[1])):
+        if abs(u) > 1e-12:
+            room = min(room, ((h if u > 0 else -h) - p) / u)
+    return min(c, max(c_min, room - ROBOT_RADIUS))
 
 
 # ---------------------------------------------------- obstacle avoidance
@@ -548,7 +573,7 @@ def _turn_in_place(phi: float, theta: float, v: float) -> Tuple[float, float]:
 def _drive(pose, goal, obstacles, params, speed):
     """theta' (3.1) -> theta'' (3.2) -> eq. 1 at `speed` towards goal."""
     d = math.hypot(goal[0] - pose[0], goal[1] - pose[1])
-    th1 = clearance_direction(pose, goal, params.c)
+    th1 = clearance_direction(pose, goal, clearance_room(goal, params.c, params.field))
     th2 = avoid_obstacles(pose, th1, obstacles, params.obstacle_clearance,
                           max_range=d, target_xy=goal)
     if d <= _EPS:

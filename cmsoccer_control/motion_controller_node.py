@@ -19,7 +19,7 @@ from cmsoccer_control.motion import (ControlParams, control_step, lead_obstacles
                                      twist_from_wheels)
 from cmsoccer_control.weights import load_weights
 from cmsoccer_msgs_py import convert, topics
-from cmsoccer_msgs_py.field import ROBOT_RADIUS, TEAMS, other_team
+from cmsoccer_msgs_py.field import HALF_LENGTH, HALF_WIDTH, ROBOT_RADIUS, TEAMS, other_team
 from cmsoccer_msgs_py.logonce import OncePerKind
 from cmsoccer_msgs_py.params import Param, declare_all
 from cmsoccer_msgs_py.paths import config_file
@@ -49,6 +49,7 @@ PARAMS = [
     Param("approach_width", 0.08, "moving target lined up within this of the theta* line: drive along theta* "
           "(beyond the paper; 0 = off), m", 0.0, 0.5),
     Param("approach_reach", 0.6, "... and at most this far ahead, m", 0.0, 2.0),
+    Param("wall_room", True, "limit c to the room between the target and the wall behind it (beyond the paper)"),
     Param("obstacle_lead", 0.5, "s: steer round where other robots will be, up to this far ahead "
           "(beyond the paper; 0 = still obstacles as in 3.2)", 0.0, 5.0),
     Param("horizon", 3.0, "horizon of the t* search, s", 0.1, 10.0),
@@ -65,7 +66,8 @@ class MotionControllerNode(Node):
                                     weights=weights, final_align=p.final_align, arrive_radius=p.arrive_radius,
                                     turn_gain=p.turn_gain, wheel_base=p.wheel_base, decel=p.decel,
                                     latency=p.latency, approach_width=p.approach_width,
-                                    approach_reach=p.approach_reach, horizon=p.horizon)
+                                    approach_reach=p.approach_reach, horizon=p.horizon,
+                                    field=(HALF_LENGTH, HALF_WIDTH) if p.wall_room else None)
         self.target_msg = None
         self.target_rx_ns = None
         self.last_seen_ns = None

@@ -35,6 +35,8 @@
     approach_width: 0.08
     # ... and at most this far ahead, m [0.0, 2.0]
     approach_reach: 0.6
+    # limit c to the room between the target and the wall behind it (beyond the paper)
+    wall_room: true
     # s: steer round where other robots will be, up to this far ahead (beyond the paper; 0 = still obstacles as in 3.2) [0.0, 5.0]
     obstacle_lead: 0.5
     # horizon of the t* search, s [0.1, 10.0]

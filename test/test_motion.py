@@ -12,6 +12,7 @@ from cmsoccer_control.motion import (
     TimeWeights,
     avoid_obstacles,
     clearance_direction,
+    clearance_room,
     control_step,
     final_approach,
     intercept,
@@ -536,3 +537,14 @@ def test_control_step_final_approach_drives_along_theta_star():
     assert out.reason == "final_approach" and out.theta_prime == pytest.approx(0.0)
     assert out.v_l == pytest.approx(out.v_r) and out.v_l > 0             # straight on, facing theta*
     assert control_step((0.8, 0.03, 0.0), f, (), ControlParams(approach_width=0.0)).reason != "final_approach"
+
+
+def test_clearance_room_limits_c_against_a_wall_behind_the_target():
+    field = (1.37, 0.76)
+    assert clearance_room((0.0, 0.0, 0.0), 0.5, field) == 0.5                    # room: 1.37 - R
+    assert clearance_room((-1.27, 0.0, 0.0), 0.5, field) == pytest.approx(0.10)  # 0.10 - R < c_min
+    assert clearance_room((-0.9, 0.0, 0.0), 0.5, field) == pytest.approx(0.47 - ROBOT_RADIUS)
+    assert clearance_room((0.0, 0.5, math.pi / 2), 0.5, field) == 0.5           # 1.26 back along -y
+    assert clearance_room((0.0, -0.5, math.pi / 2), 0.5, field) == pytest.approx(0.26 - ROBOT_RADIUS)
+    assert clearance_room((-1.2, 0.0, 0.0), 0.5, None) == 0.5
+    assert clearance_room((-1.2, 0.0, 0.0), 0.05, field) == pytest.approx(0.05)   # never above c
