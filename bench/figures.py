@@ -59,7 +59,11 @@ WEIGHTS_FILE = bench.WEIGHTS_FILE
 
 
 class StillBallTrial(bench.Trial):
-    """Drive to a ball at rest with theta*: the target is the ball's position (a stationary target)."""
+    """Drive to a ball at rest with theta*: the target is the ball's trajectory f(t), here constant.
+
+    As the team node does for the ball: a ball is always a moving target
+    (controller parameter c, not c_stationary), whether it rolls or not.
+    """
 
     settle = 4
     limit = 5.0
@@ -77,11 +81,15 @@ class StillBallTrial(bench.Trial):
         g.world.place_robot("yellow", 0, *self.robot)
         g.bench.target(f.ns, [self.robot])
 
+    def _target(self, g, f):
+        ball = (*self.ball_xy, self.theta)
+        g.bench.target(f.ns, [ball, ball], [f.ns, f.ns + 3 * bench.NS])
+
     def begin(self, g, f):
-        g.bench.target(f.ns, [(*self.ball_xy, self.theta)])
+        self._target(g, f)
 
     def step(self, g, f, t):
-        g.bench.target(f.ns, [(*self.ball_xy, self.theta)])
+        self._target(g, f)
         me, ball = f.ours[0], f.ball
         self.ball_traj.append((t, *ball[:2]))
         if self.t_touch is None and math.hypot(me[0] - ball[0], me[1] - ball[1]) <= bench.TOUCH:

@@ -124,6 +124,9 @@ class ControlParams:
 
     v_max              m/s   top wheel speed
     c                  m     clearance of the theta' adjustment (section 3.1)
+                             for moving targets (a ball: swing well behind it)
+    c_stationary       m     the same for stationary targets (positions to
+                             take up; final_align turns to theta* there)
     obstacle_clearance m     radius of the clearance circle around an
                              obstacle centre (section 3.2): two robot radii
                              (centre-to-centre contact) + 4 cm margin
@@ -151,6 +154,7 @@ class ControlParams:
 
     v_max: float = 1.0
     c: float = 0.50
+    c_stationary: float = 0.10
     obstacle_clearance: float = 2.0 * ROBOT_RADIUS + 0.04
     weights: TimeWeights = TimeWeights()
     final_align: bool = True
@@ -570,10 +574,10 @@ def _turn_in_place(phi: float, theta: float, v: float) -> Tuple[float, float]:
     return -s, s
 
 
-def _drive(pose, goal, obstacles, params, speed):
-    """theta' (3.1) -> theta'' (3.2) -> eq. 1 at `speed` towards goal."""
+def _drive(pose, goal, obstacles, params, speed, c):
+    """theta' (3.1, clearance c) -> theta'' (3.2) -> eq. 1 at `speed` towards goal."""
     d = math.hypot(goal[0] - pose[0], goal[1] - pose[1])
-    th1 = clearance_direction(pose, goal, clearance_room(goal, params.c, params.field))
+    th1 = clearance_direction(pose, goal, clearance_room(goal, c, params.field))
     th2 = avoid_obstacles(pose, th1, obstacles, params.obstacle_clearance,
                           max_range=d, target_xy=goal)
     if d <= _EPS:
@@ -592,10 +596,10 @@ def _control_stationary(pose, target, obstacles, p: ControlParams) -> ControlOut
         if p.final_align and abs(wrap_angle(th - pose[2])) > p.align_tolerance:
             v_l, v_r = _turn_in_place(pose[2], th, p.v_max)
             return ControlOutput(v_l, v_r, th, th, t_hat, None, "align")
-        th1 = clearance_direction(pose, goal, p.c)
+        th1 = clearance_direction(pose, goal, p.c_stationary)
         return ControlOutput(0.0, 0.0, th1, th1, t_hat, None, "arrived")
     speed = min(p.v_max, stop_speed(d, p.decel, p.latency)) if p.decel > 0 else p.v_max
-    v_l, v_r, th1, th2 = _drive(pose, goal, obstacles, p, speed)
+    v_l, v_r, th1, th2 = _drive(pose, goal, obstacles, p, speed, p.c_stationary)
     return ControlOutput(v_l, v_r, th1, th2, t_hat, None, "drive")
 
 
@@ -628,7 +632,7 @@ def _control_moving(pose, f, obstacles, p: ControlParams) -> ControlOutput:
         v_l, v_r = wheel_velocities_for_direction(pose[2], th2, res.speed)
         v_l, v_r = limit_turn(v_l, v_r, wrap_angle(th2 - pose[2]), p.turn_gain, p.wheel_base)
         return ControlOutput(v_l, v_r, th, th2, res.t_hat, res.t_star, "final_approach")
-    v_l, v_r, th1, th2 = _drive(pose, res.target, obstacles, p, res.speed)
+    v_l, v_r, th1, th2 = _drive(pose, res.target, obstacles, p, res.speed, p.c)
     reason = "intercept" if res.found else "no_intercept_chase_last"
     return ControlOutput(v_l, v_r, th1, th2, res.t_hat, res.t_star, reason)
 

@@ -31,8 +31,9 @@ PARAMS = [
     Param("team", "yellow", "our team", choices=TEAMS),
     Param("robot_id", 0, "which of our robots this controller drives", 0, 4),
     Param("v_max", 1.0, "top wheel speed, m/s", 0.05, 5.0),
-    Param("c", 0.50, "clearance c of the theta' rule (paper 3.1; 0.5 measured best for a rolling ball), m",
-          0.0, 1.0),
+    Param("c", 0.50, "clearance c of the theta' rule (paper 3.1) for moving targets f(t) "
+          "(0.5 measured best for a rolling ball), m", 0.0, 1.0),
+    Param("c_stationary", 0.10, "clearance c for stationary targets (positions to take up), m", 0.0, 1.0),
     Param("obstacle_clearance", 2.0 * ROBOT_RADIUS + 0.04, "clearance circle radius around obstacles, m",
           0.0, 1.0),
     Param("final_align", True, "turn in place to theta* at the point (beyond the paper)"),
@@ -62,7 +63,8 @@ class MotionControllerNode(Node):
         super().__init__("motion_controller", **kwargs)
         p = self.p = declare_all(self, PARAMS)
         weights = load_weights(p.weights_file or config_file("motion_weights.yaml"))
-        self.params = ControlParams(v_max=p.v_max, c=p.c, obstacle_clearance=p.obstacle_clearance,
+        self.params = ControlParams(v_max=p.v_max, c=p.c, c_stationary=p.c_stationary,
+                                    obstacle_clearance=p.obstacle_clearance,
                                     weights=weights, final_align=p.final_align, arrive_radius=p.arrive_radius,
                                     turn_gain=p.turn_gain, wheel_base=p.wheel_base, decel=p.decel,
                                     latency=p.latency, approach_width=p.approach_width,

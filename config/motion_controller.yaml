@@ -9,8 +9,10 @@
     robot_id: 0
     # top wheel speed, m/s [0.05, 5.0]
     v_max: 1.0
-    # clearance c of the theta' rule (paper 3.1; 0.5 measured best for a rolling ball), m [0.0, 1.0]
+    # clearance c of the theta' rule (paper 3.1) for moving targets f(t) (0.5 measured best for a rolling ball), m [0.0, 1.0]
     c: 0.5
+    # clearance c for stationary targets (positions to take up), m [0.0, 1.0]
+    c_stationary: 0.1
     # clearance circle radius around obstacles, m [0.0, 1.0]
     obstacle_clearance: 0.16
     # turn in place to theta* at the point (beyond the paper)
