@@ -1,7 +1,15 @@
 """The simulator node: pybullet field, overhead camera, radio receiver, referee, scripted opponents.
 
 Clocks:
-- realtime: sim time follows the wall clock (times real_time_factor);
+- realtime: sim time follows the wall clock (times real_time_factor). Each
+  frame's physics and rendering start `lead` before its exposure moment and
+  the finished frame is published at that moment (cmsoccer_sim/realtime.py);
+  /clock, truth and /game/state leave when the physics is done. A radio
+  command takes effect at its arrival (the callback) + radio_latency
+  (+ camera_delay), mapped to sim time; one that arrives after that step was
+  computed takes effect at the next step computed and is counted
+  (`radio_late`), as is a frame published more than 2 ms after its exposure
+  (`camera_late`) or more than a frame period after it (`realtime_overruns`);
 - lockstep: after camera frame k the sim advances only when the radio packet
   answering frame k (its stamp) has arrived, or after lockstep_timeout of wall
   time, which is counted and reported in /game/state.
@@ -51,7 +59,7 @@ from cmsoccer_msgs_py.logonce import OncePerKind
 from cmsoccer_msgs_py.params import Param, declare_all
 from cmsoccer_msgs_py.runner import run
 from cmsoccer_msgs_py.types import BallState, Pose2D
-from cmsoccer_sim import faults, opponents, referee
+from cmsoccer_sim import faults, opponents, realtime, referee
 from cmsoccer_sim.world import World, WorldParams
 
 NS = convert.NS
@@ -97,7 +105,8 @@ PARAMS = [
     Param("goal_pause", 1.0, "s between a goal and the kickoff", 0.0, 10.0),
     Param("stuck_time", 10.0, "s a still ball waits before it is moved to a free point", 0.5, 600.0),
     Param("publish_truth", True, "publish /sim/truth/* (evaluation only)"),
-    Param("start_delay", 0.2, "wall s between start-up and the first frame (lets subscribers connect)", 0.0, 60.0),
+    Param("start_delay", 0.2, "wall s between the graph being matched (radio publisher, camera subscribers; at most 10 s "
+          "of waiting) and the first frame", 0.0, 60.0),
 ]
 
 DESCRIPTION = "pybullet field, 10 differential-drive robots, ball, 30 Hz overhead camera, radio receiver, referee"
@@ -157,8 +166,12 @@ class SimNode(Node):
             self._timeout_timer.cancel()
             self._start_timer = self.create_timer(p.start_delay or 0.01, self._lockstep_start, clock=self.wall)
         else:
-            self._wall_start = time.monotonic() + p.start_delay
-            self.create_timer(1.0 / (4.0 * p.frame_rate), self._on_realtime_tick, clock=self.wall)
+            self._wall_start = None  # CLOCK_MONOTONIC second of sim time 0, once the graph is matched
+            self.lead = realtime.LeadTime(self.frame_dt_ns / NS / p.real_time_factor)
+            self._ready = None  # (stamp ns, (image, camera_info) or None if dropped): computed, not yet released
+            self._rt_timer = self.create_timer(1.0, self._on_realtime_timer, clock=self.wall)
+            self._rt_timer.cancel()
+            self._start_timer = self.create_timer(0.05, self._realtime_start, clock=self.wall)
         self.get_logger().info(
             f"{p.clock} clock, {p.camera_width}x{p.camera_height} camera at {p.frame_rate:g} Hz, "
             f"our team {self.team}, opponent '{p.opponent}', seed {p.seed}")
@@ -237,12 +250,27 @@ class SimNode(Node):
             self.stats["radio_dropped"] += 1
         else:
             self.stats["radio_packets"] += 1
-            self.pending.append((self.sim_ns + self.command_delay_ns, team, pkt.commands))
+            self.pending.append((self._apply_ns(), team, pkt.commands))
         if self.awaiting.get(team) == pkt.stamp_ns:
             del self.awaiting[team]
             if not self.awaiting and self.p.clock == "lockstep":
                 self._timeout_timer.cancel()
                 self._lockstep_next()
+
+    def _apply_ns(self) -> int:
+        """Sim time at which a radio command arriving now drives the wheels.
+
+        Lockstep: the frame's time + the delay (processing took no sim time).
+        Real time: now (the callback: rclpy's EventsExecutor, which the nodes
+        run on, has no message info with DDS's received timestamp), mapped to
+        sim time, + the delay.
+        """
+        if self.p.clock != "realtime" or self._wall_start is None:
+            return self.sim_ns + self.command_delay_ns
+        ns = realtime.sim_ns_at(self._wall_start, time.monotonic(), self.p.real_time_factor) + self.command_delay_ns
+        if ns < self.sim_ns:  # physics up to sim_ns is computed already: it acts from the next step
+            self.stats["radio_late"] += 1
+        return ns
 
     def _apply_due(self) -> None:
         while self.pending and self.pending[0][0] <= self.sim_ns:
@@ -260,13 +288,8 @@ class SimNode(Node):
                     self.world.set_wheels(team, c.robot_id, c.v_left, c.v_right)
 
     # --- stepping -------------------------------------------------------------------------------
-    def _advance_frame(self) -> bool:
-        """Physics for one camera period, then the frame and everything stamped with it.
-
-        True if the camera frame was published (not dropped, not done).
-        """
-        if self.done.done():
-            return False
+    def _step_physics(self) -> None:
+        """Physics for one camera period (and the referee after it)."""
         self._opponent_commands()
         if self.ref.phase != referee.RUNNING:
             for team, i in self.world.robots:
@@ -278,17 +301,39 @@ class SimNode(Node):
             self.sim_ns = (first + j) * NS // self.physics_hz  # exact, no drift
         self.frame += 1
         self._referee(self.sim_ns / NS)
-        published = self._publish_frame()
+
+    def _duration_reached(self) -> bool:
         if self.p.duration > 0 and self.sim_ns >= self.p.duration * NS:
             self.get_logger().info(
                 f"duration {self.p.duration:g} s reached: final score yellow {self.ref.score['yellow']} - "
                 f"blue {self.ref.score['blue']}; lockstep timeouts {self.stats['lockstep_timeouts']}")
             self.done.set_result(True)
+            return True
+        return False
+
+    def _advance_frame(self) -> bool:
+        """Lockstep: physics for one camera period, then the frame and everything stamped with it.
+
+        True if the camera frame was published (not dropped, not done).
+        """
+        if self.done.done():
+            return False
+        self._step_physics()
+        published = self._publish_frame()
+        if self._duration_reached():
             return False
         return published
 
     def _publish_frame(self) -> bool:
         """/clock, truth, /game/state and (unless the camera drops it) the frame; True if it was published."""
+        camera = self._frame()
+        if camera is not None:
+            self._publish_camera(camera)
+        return camera is not None
+
+    def _frame(self):
+        """/clock, truth and /game/state of the present sim time; the camera frame's (image, camera_info)
+        messages, or None if the camera drops it."""
         ns = self.sim_ns
         f = faults.draw_frame(self.camera_rng, len(self.world.robots), self.camera_faults)
         self.stats["camera_dropped" if f.dropped else "camera_frames"] += 1
@@ -301,14 +346,19 @@ class SimNode(Node):
             self.pub_ball.publish(convert.odometry_from_ball(ns, BallState(*self.world.ball_state())))
         self.pub_game.publish(self.game_state())
         if f.dropped:
-            return False
+            return None
         robots, ball = self.world.scene()
         robots = faults.displace(robots, f.robot_offsets)
         ball = faults.displace(ball, f.ball_offset)[0]
-        self.pub_info.publish(convert.camera_info_from_model(ns, self.world.camera))
-        self.pub_image.publish(convert.image_from_rgb(ns, self.world.render(robots, ball,
-                                                                            show_ball=not f.ball_hidden)))
-        return True
+        image = convert.image_from_rgb(ns, self.world.render(robots, ball, show_ball=not f.ball_hidden))
+        return image, convert.camera_info_from_model(ns, self.world.camera)
+
+    def _publish_camera(self, camera) -> None:
+        # The image first: it is what the vision waits for (it keeps the camera model
+        # of the previous camera_info, and holds a first image until its info arrives).
+        image, info = camera
+        self.pub_image.publish(image)
+        self.pub_info.publish(info)
 
     def _lockstep_next(self) -> None:
         """Advance to the next published frame and wait for its answer (a dropped frame has none)."""
@@ -327,19 +377,24 @@ class SimNode(Node):
                   "frame": self.frame, "clock": self.p.clock,
                   "lockstep_timeouts": self.stats["lockstep_timeouts"]}
         for k in ("radio_packets", "radio_acks", "radio_dropped", "radio_rejected", "radio_bad_fields",
-                  "unsticks", "realtime_overruns", "camera_frames", "camera_dropped", "ball_hidden"):
+                  "unsticks", "realtime_overruns", "camera_late", "radio_late", "camera_frames", "camera_dropped",
+                  "ball_hidden"):
             values[k] = self.stats[k]
-        if self.p.clock == "realtime":  # lets a latency probe map stamps to CLOCK_MONOTONIC
+        if self.p.clock == "realtime" and self._wall_start is not None:  # maps stamps to CLOCK_MONOTONIC
             values["monotonic_at_sim_zero"] = f"{self._wall_start:.6f}"
             values["real_time_factor"] = self.p.real_time_factor
+            values["lead_ms"] = f"{self.lead.lead * 1e3:.2f}"
         return convert.diagnostic_status("cmsoccer/game", self.ref.phase, values, hardware_id="sim")
+
+    def _graph_matched(self) -> bool:
+        return (self.count_publishers(topics.RADIO_TX.name) > 0 and self.pub_image.get_subscription_count() > 0
+                and self.pub_info.get_subscription_count() > 0)
 
     def _lockstep_start(self) -> None:
         # Wait (up to 10 s) until a radio publisher and the camera's subscribers
         # are matched: frames sent before discovery would only time out.
         self._start_checks = getattr(self, "_start_checks", 0) + 1
-        matched = (self.count_publishers(topics.RADIO_TX.name) > 0 and self.pub_image.get_subscription_count() > 0
-                   and self.pub_info.get_subscription_count() > 0)
+        matched = self._graph_matched()
         if not matched and self._start_checks * max(self.p.start_delay, 0.01) < 10.0:
             return
         if not matched:
@@ -361,19 +416,56 @@ class SimNode(Node):
             self.awaiting = {}
         self._lockstep_next()
 
-    def _on_realtime_tick(self) -> None:
-        if time.monotonic() < self._wall_start:
+    # --- real time ----------------------------------------------------------------------------
+    def _realtime_start(self) -> None:
+        """Sim time 0 is start_delay after a radio publisher and the camera's subscribers are matched
+        (at most 10 s of waiting): a clock started while the other nodes are still starting up (11
+        Python processes importing on 2 cores) began the match seconds behind real time."""
+        self._start_checks = getattr(self, "_start_checks", 0) + 1
+        matched = self._graph_matched()
+        if not matched and self._start_checks * 0.05 < 10.0:
             return
-        if self.frame == 0 and not self._started:
-            self._started = True
-            self._publish_frame()  # frame 0 at t = 0
-        target_ns = (time.monotonic() - self._wall_start) * self.p.real_time_factor * NS
-        behind = 0
-        while self.sim_ns + self.frame_dt_ns <= target_ns and not self.done.done():
-            self._advance_frame()
-            behind += 1
-        if behind > 1:
-            self.stats["realtime_overruns"] += behind - 1
+        if not matched:
+            self.get_logger().warning("realtime: starting without a radio publisher or camera subscriber")
+        self._start_timer.cancel()
+        self._wall_start = time.monotonic() + self.p.start_delay
+        self._at(self._wall_start - self.lead.lead)
+
+    def _at(self, wall: float) -> None:
+        """Run _on_realtime_timer once at CLOCK_MONOTONIC second `wall` (at once if it has passed)."""
+        self._rt_timer.timer_period_ns = max(1000, round((wall - time.monotonic()) * NS))
+        self._rt_timer.reset()
+
+    def _exposure(self, ns: int) -> float:
+        return realtime.exposure_wall(self._wall_start, ns, self.p.real_time_factor)
+
+    def _on_realtime_timer(self) -> None:
+        """Compute the next frame `lead` before its exposure; publish it at the exposure moment."""
+        if self.done.done():
+            self._rt_timer.cancel()
+            return
+        if self._ready is None:
+            t0 = time.monotonic()
+            if self._started:
+                self._step_physics()
+            self._started = True  # frame 0 at t = 0 has no physics before it
+            self._ready = (self.sim_ns, self._frame())
+            self.lead.add(time.monotonic() - t0)
+            due = self._exposure(self.sim_ns)
+            if time.monotonic() < due:
+                self._at(due)
+                return
+        ns, camera = self._ready
+        self._ready = None
+        if camera is not None:
+            self._publish_camera(camera)
+            late = time.monotonic() - self._exposure(ns)
+            self.stats["camera_late"] += late > 0.002
+            self.stats["realtime_overruns"] += late > self.frame_dt_ns / NS / self.p.real_time_factor
+        if self._duration_reached():
+            self._rt_timer.cancel()
+            return
+        self._at(self._exposure(ns + self.frame_dt_ns) - self.lead.lead)
 
     def destroy_node(self):
         self.world.close()
