@@ -145,24 +145,28 @@ def stage_rows(series):
 
 
 def trace_report(folder: Path) -> str:
-    """Per node and input topic: DDS delivery, executor wait and callback time (ms); timers; publishes."""
+    """Per node and input topic: delay from the upstream publish() to the callback, callback time (ms);
+    timers; publish() calls."""
     out = []
     rows, trows, prows = [], [], []
-    for f in sorted(folder.glob("*.npz")):
-        d = np.load(f, allow_pickle=False)
-        node = f.stem.rsplit("-", 1)[0]
+    data = {f.stem.rsplit("-", 1)[0]: np.load(f, allow_pickle=False) for f in sorted(folder.glob("*.npz"))}
+    published = collections.defaultdict(dict)  # topic -> stamp -> end of the publish() call
+    for d in data.values():
+        for topic, (stamp, _, t1) in zip(d["pub_topic"].tolist(), d["pub"].tolist()):
+            if stamp >= 0:
+                published[topic].setdefault(stamp, t1)
+    for node, d in data.items():
         sub, st = d["sub"], d["sub_topic"]
         for topic in sorted(set(st.tolist())):
             s = sub[st == topic]
             s = s[len(s) // 10:]  # skip start-up
             if len(s) < 5:
                 continue
-            dds = (s[:, 2] - s[:, 1]) / 1e6
-            wait = (s[:, 3] - s[:, 2]) / 1e6
-            run = (s[:, 4] - s[:, 3]) / 1e6
-            rows.append([node, topic, len(s), f"{np.median(dds):.2f}", f"{pct(dds, 99):.2f}",
-                         f"{np.median(wait):.2f}", f"{pct(wait, 99):.2f}", f"{np.median(run):.2f}",
-                         f"{pct(run, 99):.2f}", f"{run.sum() / 1e3:.2f}"])
+            up = published.get(topic, {})
+            wait = np.array([(e - up[k]) / 1e6 for k, e, _ in s.tolist() if k in up])
+            run = (s[:, 2] - s[:, 1]) / 1e6
+            rows.append([node, topic, len(s), f"{pct(wait, 50):.2f}", f"{pct(wait, 99):.2f}",
+                         f"{np.median(run):.2f}", f"{pct(run, 99):.2f}", f"{run.sum() / 1e3:.2f}"])
         tm, tp = d["timer"], d["timer_period"]
         for period in sorted(set(tp.tolist())):
             s = tm[tp == period]
@@ -176,14 +180,13 @@ def trace_report(folder: Path) -> str:
         for topic in sorted(set(pt.tolist())):
             s = pb[pt == topic]
             s = s[len(s) // 10:]
-            if len(s) < 5:
+            if len(s) < 5 or topic == "/parameter_events":
                 continue
             run = (s[:, 2] - s[:, 1]) / 1e6
             prows.append([node, topic, len(s), f"{np.median(run):.3f}", f"{pct(run, 99):.2f}", f"{run.sum() / 1e3:.2f}"])
-    out.append("Subscription callbacks (ms): dds = source -> received timestamp, wait = received -> callback "
-               "entry (executor), run = callback; total = s spent in the callback")
-    out.append(table(["node", "topic", "n", "dds p50", "dds p99", "wait p50", "wait p99", "run p50", "run p99",
-                      "total s"], rows))
+    out.append("Subscription callbacks (ms): wait = end of the upstream publish() -> callback entry (DDS and "
+               "executor), run = the callback; total = s spent in it")
+    out.append(table(["node", "topic", "n", "wait p50", "wait p99", "run p50", "run p99", "total s"], rows))
     out.append("\nTimer callbacks (ms)")
     out.append(table(["node", "period s", "n", "run p50", "run p99", "max", "total s"], trows))
     out.append("\npublish() calls (ms)")

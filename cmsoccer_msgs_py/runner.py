@@ -7,16 +7,26 @@ happens to be, also inside a callback halfway through a bag writer's chunk:
 the recorder then wrote a summary that counted messages its chunks did not
 hold (1 bag in 20 Ctrl-Cs, bench/faults.py sigint). Once the loop has ended,
 further stop signals are ignored while the node is destroyed.
+
+Executor: rclpy's EventsExecutor (C++, no wait set rebuilt in Python at every
+wake-up). Measured on the full graph in real time (bench/latency.py, A/B):
+CPU of all nodes 126-137 % -> 99-109 % of a core (a 200 Hz timer alone:
+7 % -> 1 %), end to end p50 149 ms and 1.5 s (the sim fell behind real time)
+-> 14 ms, at a load average of 10 to 15. It passes no message info (a
+callback taking (msg, info) crashes it). CMSOCCER_EXECUTOR=single selects the
+SingleThreadedExecutor instead.
 """
 from __future__ import annotations
 
 import argparse
+import os
 import signal
 import sys
 import threading
 
 import rclpy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.experimental import EventsExecutor
 from rclpy.signals import SignalHandlerOptions
 from rclpy.utilities import remove_ros_args
 
@@ -59,7 +69,7 @@ def run(node_factory, prog: str, description: str, params, args=None, extra_args
     try:
         node = node_factory(ns) if extra_args is not None else node_factory()
         done = getattr(node, "done", None)
-        executor = SingleThreadedExecutor()
+        executor = SingleThreadedExecutor() if os.environ.get("CMSOCCER_EXECUTOR") == "single" else EventsExecutor()
         executor.add_node(node)
         # spin_once with a timeout, not spin(): a stop signal only sets a flag (and under
         # rclpy/Fast DDS a signal's wake-up was sometimes lost: an idle node hung on 1 SIGINT

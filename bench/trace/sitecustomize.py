@@ -3,12 +3,12 @@
 Python imports this module at start-up when bench/trace is on PYTHONPATH;
 it does nothing unless CMSOCCER_TRACE_DIR is set. It wraps rclpy's own
 Node.create_subscription / create_timer / create_publisher so that each
-process records, in CLOCK_REALTIME ns (the clock of DDS's source and
-received timestamps):
+process records, in CLOCK_REALTIME ns (the clock of DDS's source
+timestamps):
 
-- every subscription callback: topic, the message's camera stamp, the DDS
-  source timestamp (the publisher's write), the DDS received timestamp (the
-  sample in this reader's history), callback entry and exit;
+- every subscription callback: topic, the message's camera stamp, callback
+  entry and exit (the delay since the upstream publish() comes from that
+  publisher's record of the same topic and stamp);
 - every publish: topic, stamp, before and after the call;
 - every timer callback: its period, entry and exit.
 
@@ -21,7 +21,6 @@ never loaded by the nodes themselves.
 from __future__ import annotations
 
 import atexit
-import inspect
 import os
 import sys
 import time
@@ -55,22 +54,17 @@ def _install() -> None:
     orig_sub, orig_pub, orig_timer = Node.create_subscription, Node.create_publisher, Node.create_timer
 
     def create_subscription(self, msg_type, topic, callback, qos_profile, **kw):
+        # One argument: rclpy's EventsExecutor (the runner's) passes no message info.
         if not names:
             names.append(self.get_fully_qualified_name())
         cell = [topic]
-        try:  # as rclpy decides it: does the node's callback take the message info too?
-            inspect.signature(callback).bind(object())
-            with_info = False
-        except TypeError:
-            with_info = True
 
-        def traced(msg, info):
+        def traced(msg):
             t0 = now()
             try:
-                callback(msg, info) if with_info else callback(msg)
+                callback(msg)
             finally:
-                subs.append((cell[0], stamp_of(msg), info.get("source_timestamp", 0),
-                             info.get("received_timestamp", 0), t0, now()))
+                subs.append((cell[0], stamp_of(msg), t0, now()))
         sub = orig_sub(self, msg_type, topic, traced, qos_profile, **kw)
         cell[0] = sub.topic_name
         return sub
@@ -115,7 +109,7 @@ def _install() -> None:
             topics = np.array([r[0] for r in rows], dtype=object) if rows else np.zeros(0, dtype=object)
             nums = np.array([r[1:] for r in rows], dtype=np.int64).reshape(-1, n)
             return topics, nums
-        st, sn = arr(subs, 5)
+        st, sn = arr(subs, 3)
         pt, pn = arr(pubs, 3)
         tt, tn = arr(timers, 3)
         np.savez(base + ".npz", sub_topic=st.astype(str), sub=sn, pub_topic=pt.astype(str), pub=pn,
