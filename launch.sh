@@ -5,7 +5,8 @@ set -euo pipefail
 usage() {
   cat <<'USAGE'
 usage: ./launch.sh [--duration S] [--seed N] [--clock realtime|lockstep] [--opponent POLICY]
-                   [--selector S] [--no-record] [--bags DIR] [--logs DIR] [--keep-going] [--help]
+                   [--selector S] [--no-record] [--bags DIR] [--logs DIR] [--keep-going]
+                   [--sched none|nice|rt] [--help]
 
 Starts every node of the graph as its own process (logs per node under
 runs/<UTC time>_<seed>/), plays until --duration sim seconds have passed,
@@ -23,11 +24,17 @@ written NUL-separated to <run folder>/<node>.cmd (to restart one by hand).
   --logs DIR      parent of the run folder (default runs/)
   --keep-going    a node that dies does not stop the others (fault injection);
                   still reported at the end, with a non-zero exit
+  --sched S       CPU scheduling of the nodes: rt (default) runs the camera-to-radio
+                  path (vision_tracker, the motion_controllers, radio_bridge at
+                  SCHED_FIFO 10, the sim at 5) ahead of every ordinary process and
+                  the nodes off it (ball_filter, team, bag_recorder) at nice 10; rt
+                  needs CAP_SYS_NICE (without it: nice); nice only the latter; none
+                  leaves all as started. README, latency section: what each measured.
   --help          this text
 USAGE
 }
 
-DURATION=60 SEED=1 CLOCK=realtime OPPONENT=mix RECORD=1 SELECTOR=paper BAGS="" LOGS="" KEEP_GOING=0
+DURATION=60 SEED=1 CLOCK=realtime OPPONENT=mix RECORD=1 SELECTOR=paper BAGS="" LOGS="" KEEP_GOING=0 SCHED=rt
 while [ $# -gt 0 ]; do
   case "$1" in
     --duration) DURATION="$2"; shift 2 ;;
@@ -39,11 +46,17 @@ while [ $# -gt 0 ]; do
     --bags) BAGS="$2"; shift 2 ;;
     --logs) LOGS="$2"; shift 2 ;;
     --keep-going) KEEP_GOING=1; shift ;;
+    --sched) SCHED="$2"; shift 2 ;;
     -h|--help) usage; exit 0 ;;
     *) echo "launch.sh: unknown option $1" >&2; usage >&2; exit 2 ;;
   esac
 done
 case "$CLOCK" in realtime|lockstep) ;; *) echo "launch.sh: --clock must be realtime or lockstep" >&2; exit 2 ;; esac
+case "$SCHED" in none|nice|rt) ;; *) echo "launch.sh: --sched must be none, nice or rt" >&2; exit 2 ;; esac
+if [ "$SCHED" = rt ] && ! chrt -f 1 true 2>/dev/null; then
+  echo "launch.sh: --sched rt: SCHED_FIFO not permitted here (CAP_SYS_NICE); using --sched nice" >&2
+  SCHED=nice
+fi
 
 source "$(dirname "$0")/scripts/bootstrap.sh"
 BAGS="$(realpath -m "${BAGS:-$ROOT/bags}")" LOGS="$(realpath -m "${LOGS:-$ROOT/runs}")"
@@ -61,11 +74,22 @@ declare -A PIDS=() DEAD=()
 ORDER=()
 DIED=()
 STOPPING=0
+set_sched() { # set_sched NAME PID: node NAME's --sched priority, set at once (before python starts its
+  # threads, which inherit it); NAME.cmd stays the plain command line (a node restarted from it runs
+  # at the ordinary priority)
+  case "$SCHED:$1" in
+    none:*) ;;
+    *:ball_filter|*:team|*:bag_recorder) renice -n 10 -p "$2" >/dev/null ;;
+    rt:sim) chrt -a -f -p 5 "$2" ;;
+    rt:*) chrt -a -f -p 10 "$2" ;;
+  esac
+}
 start() { # start NAME MODULE ARGS...: one node, one process, one log, its command line in NAME.cmd
   local name="$1" module="$2"; shift 2
   printf '%s\0' python -m "$module" --ros-args "$@" >"$RUN/$name.cmd"
   python -m "$module" --ros-args "$@" >"$RUN/$name.log" 2>&1 &
   PIDS[$name]=$!
+  set_sched "$name" "$!" || echo "launch.sh: could not set the --sched $SCHED priority of $name" >&2
   ORDER+=("$name")
   echo "launch.sh: started $name (pid ${PIDS[$name]}, log $RUN/$name.log)"
 }

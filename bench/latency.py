@@ -38,7 +38,28 @@ from pathlib import Path
 
 import numpy as np
 
-from common import ROOT, IMG, progress, pyplot, table  # noqa: I001  (sets ROS_DOMAIN_ID first)
+import random
+
+
+def _free_domain_id() -> int:
+    """A ROS_DOMAIN_ID whose Fast DDS ports (7400 + 250 d ... + 249) no process has bound: the default pick
+    (101 + pid % 100, bench/common.py) once met another engineer's graph on the same domain, and each
+    graph received the other's messages."""
+    bound = set()
+    for f in ("/proc/net/udp", "/proc/net/udp6"):
+        try:
+            for line in open(f).read().splitlines()[1:]:
+                bound.add(int(line.split()[1].rsplit(":", 1)[1], 16))
+        except OSError:
+            pass
+    free = [d for d in range(101, 233) if not any(7400 + 250 * d <= port < 7650 + 250 * d for port in bound)]
+    return random.choice(free or [101 + os.getpid() % 100])
+
+
+if "ROS_DOMAIN_ID" not in os.environ:
+    os.environ["ROS_DOMAIN_ID"] = str(_free_domain_id())
+
+from common import ROOT, IMG, progress, pyplot, table  # noqa: E402, I001
 
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
@@ -200,6 +221,7 @@ def main():
     ap.add_argument("--warmup", type=float, default=5.0, help="sim seconds left out at the start")
     ap.add_argument("--clock", default="realtime", choices=("realtime", "lockstep"))
     ap.add_argument("--record", action="store_true", help="also run the bag recorder")
+    ap.add_argument("--sched", choices=("none", "nice", "rt"), help="launch.sh --sched (default: launch.sh's)")
     ap.add_argument("--trace", action="store_true", help="per-callback timing in every node (bench/trace)")
     ap.add_argument("--profile", action="store_true", help="with --trace: cProfile every node")
     ap.add_argument("--no-plot", action="store_true", help="do not write docs/img/bench_latency.png")
@@ -211,6 +233,8 @@ def main():
     lockstep = a.clock == "lockstep"
     total = a.seconds + a.warmup + 1
     args = [str(Path(a.root) / "launch.sh"), "--clock", a.clock, "--duration", f"{total:g}"]
+    if a.sched:
+        args += ["--sched", a.sched]
     if not a.record:
         args.append("--no-record")
     env = dict(os.environ)
@@ -222,7 +246,8 @@ def main():
         if a.profile:
             env["CMSOCCER_PROFILE"] = "1"
     load0 = loadavg()
-    progress(f"{a.label} starting the graph: {' '.join(args[1:])} ({load0})")
+    progress(f"{a.label} starting the graph: {' '.join(args[1:])} ({load0}, ROS_DOMAIN_ID "
+             f"{os.environ['ROS_DOMAIN_ID']})")
     rclpy.init()
     probe = Probe()
     executor = SingleThreadedExecutor()
