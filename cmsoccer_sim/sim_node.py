@@ -12,7 +12,12 @@ Clocks:
   (`camera_late`) or more than a frame period after it (`realtime_overruns`);
 - lockstep: after camera frame k the sim advances only when the radio packet
   answering frame k (its stamp) has arrived, or after lockstep_timeout of wall
-  time, which is counted and reported in /game/state.
+  time, which is counted and reported in /game/state. While it waits it
+  computes what the answer cannot change: the physics steps before frame k's
+  time + radio_latency + camera_delay (4 of 8 with the ideal preset; with a
+  delay of a frame period or more, the whole next frame and its image), the
+  same run step for step. In lockstep the image leaves first, then
+  camera_info, /clock, truth and /game/state.
 
 Faults (`preset` ideal | realistic, or each parameter on its own; seeded by
 `seed`, so lockstep runs stay reproducible): the pure parts are
@@ -142,6 +147,9 @@ class SimNode(Node):
         self.stats = collections.Counter()
         self.log_once = OncePerKind(self.get_logger())  # bad radio input: each kind logged once
         self.awaiting: dict[str, int] = {}  # team -> stamp_ns of the frame waiting for an answer
+        self._step = 0              # physics steps done of the frame in progress
+        self._state_ns = 0          # stamp of the last frame whose /clock is out
+        self._precomputed = None    # lockstep: the next frame, computed while waiting for an answer
         self.done = Future()
         self._started = False
         self._kickoff()
@@ -260,13 +268,13 @@ class SimNode(Node):
     def _apply_ns(self) -> int:
         """Sim time at which a radio command arriving now drives the wheels.
 
-        Lockstep: the frame's time + the delay (processing took no sim time).
+        Lockstep: the time of the last frame out + the delay (processing took no sim time).
         Real time: now (the callback: rclpy's EventsExecutor, which the nodes
         run on, has no message info with DDS's received timestamp), mapped to
         sim time, + the delay.
         """
         if self.p.clock != "realtime" or self._wall_start is None:
-            return self.sim_ns + self.command_delay_ns
+            return self._state_ns + self.command_delay_ns  # (lockstep may have computed steps beyond it)
         ns = realtime.sim_ns_at(self._wall_start, time.monotonic(), self.p.real_time_factor) + self.command_delay_ns
         if ns < self.sim_ns:  # physics up to sim_ns is computed already: it acts from the next step
             self.stats["radio_late"] += 1
@@ -288,19 +296,27 @@ class SimNode(Node):
                     self.world.set_wheels(team, c.robot_id, c.v_left, c.v_right)
 
     # --- stepping -------------------------------------------------------------------------------
-    def _step_physics(self) -> None:
-        """Physics for one camera period (and the referee after it)."""
-        self._opponent_commands()
-        if self.ref.phase != referee.RUNNING:
-            for team, i in self.world.robots:
-                self.world.set_wheels(team, i, 0.0, 0.0)
+    def _physics(self, until_ns: int | None = None) -> bool:
+        """Physics of the frame in progress: its start (opponent commands, robots frozen outside
+        play) before the first step, then the steps that begin before until_ns (all if None), the
+        referee after the last. True when the frame is complete; else it resumes where it stopped."""
+        if self._step == 0:
+            self._opponent_commands()
+            if self.ref.phase != referee.RUNNING:
+                for team, i in self.world.robots:
+                    self.world.set_wheels(team, i, 0.0, 0.0)
         first = self.frame * self.steps_per_frame
-        for j in range(1, self.steps_per_frame + 1):
+        while self._step < self.steps_per_frame:
+            if until_ns is not None and self.sim_ns >= until_ns:
+                return False
             self._apply_due()
             self.world.step()
-            self.sim_ns = (first + j) * NS // self.physics_hz  # exact, no drift
+            self._step += 1
+            self.sim_ns = (first + self._step) * NS // self.physics_hz  # exact, no drift
+        self._step = 0
         self.frame += 1
         self._referee(self.sim_ns / NS)
+        return True
 
     def _duration_reached(self) -> bool:
         if self.p.duration > 0 and self.sim_ns >= self.p.duration * NS:
@@ -311,47 +327,36 @@ class SimNode(Node):
             return True
         return False
 
-    def _advance_frame(self) -> bool:
-        """Lockstep: physics for one camera period, then the frame and everything stamped with it.
-
-        True if the camera frame was published (not dropped, not done).
-        """
-        if self.done.done():
-            return False
-        self._step_physics()
-        published = self._publish_frame()
-        if self._duration_reached():
-            return False
-        return published
-
-    def _publish_frame(self) -> bool:
-        """/clock, truth, /game/state and (unless the camera drops it) the frame; True if it was published."""
-        camera = self._frame()
-        if camera is not None:
-            self._publish_camera(camera)
-        return camera is not None
-
-    def _frame(self):
-        """/clock, truth and /game/state of the present sim time; the camera frame's (image, camera_info)
-        messages, or None if the camera drops it."""
+    def _compose(self):
+        """The frame of the present sim time, not yet published: (stamp ns, truth, camera), truth = the
+        faults drawn and the truth messages, camera = the (image, camera_info) messages, or None if the
+        camera drops the frame."""
         ns = self.sim_ns
         f = faults.draw_frame(self.camera_rng, len(self.world.robots), self.camera_faults)
-        self.stats["camera_dropped" if f.dropped else "camera_frames"] += 1
-        self.stats["ball_hidden"] += f.ball_hidden and not f.dropped
-        self.pub_clock.publish(ClockMsg(clock=convert.stamp_from_ns(ns)))
+        truth = [f]
         if self.p.publish_truth:
             for team in TEAMS:
                 poses = [Pose2D(*self.world.robot_pose(team, i)) for i in range(ROBOTS_PER_TEAM)]
-                self.pub_truth[team].publish(convert.pose_array(ns, poses))
-            self.pub_ball.publish(convert.odometry_from_ball(ns, BallState(*self.world.ball_state())))
-        self.pub_game.publish(self.game_state())
+                truth.append((self.pub_truth[team], convert.pose_array(ns, poses)))
+            truth.append((self.pub_ball, convert.odometry_from_ball(ns, BallState(*self.world.ball_state()))))
         if f.dropped:
-            return None
+            return ns, truth, None
         robots, ball = self.world.scene()
         robots = faults.displace(robots, f.robot_offsets)
         ball = faults.displace(ball, f.ball_offset)[0]
         image = convert.image_from_rgb(ns, self.world.render(robots, ball, show_ball=not f.ball_hidden))
-        return image, convert.camera_info_from_model(ns, self.world.camera)
+        return ns, truth, (image, convert.camera_info_from_model(ns, self.world.camera))
+
+    def _publish_state(self, ns: int, truth) -> None:
+        """/clock, truth and /game/state of frame ns (and its camera faults counted)."""
+        f = truth[0]
+        self.stats["camera_dropped" if f.dropped else "camera_frames"] += 1
+        self.stats["ball_hidden"] += f.ball_hidden and not f.dropped
+        self.pub_clock.publish(ClockMsg(clock=convert.stamp_from_ns(ns)))
+        for pub, msg in truth[1:]:
+            pub.publish(msg)
+        self.pub_game.publish(self.game_state())
+        self._state_ns = ns
 
     def _publish_camera(self, camera) -> None:
         # The image first: it is what the vision waits for (it keeps the camera model
@@ -360,12 +365,41 @@ class SimNode(Node):
         self.pub_image.publish(image)
         self.pub_info.publish(info)
 
+    # --- lockstep -------------------------------------------------------------------------------
+    def _lockstep_publish(self, frame) -> bool:
+        """Frame (from _compose) out: the image first (it is on the path to the answer that lockstep
+        waits for), then camera_info, /clock, truth and /game/state. True if it had a camera frame."""
+        ns, truth, camera = frame
+        if camera is not None:
+            self.pub_image.publish(camera[0])
+        self._publish_state(ns, truth)
+        if camera is not None:
+            self.pub_info.publish(camera[1])
+        return camera is not None
+
     def _lockstep_next(self) -> None:
         """Advance to the next published frame and wait for its answer (a dropped frame has none)."""
         while not self.done.done():
-            if self._advance_frame():
-                self._await_answer()
+            frame, self._precomputed = self._precomputed, None
+            if frame is None:
+                self._physics()
+                frame = self._compose()
+            published = self._lockstep_publish(frame)
+            if self._duration_reached():
                 return
+            if published:
+                self._await_answer()
+                self._precompute()
+                return
+
+    def _precompute(self) -> None:
+        """While the graph works on the frame just published: the physics steps that its answer
+        cannot change (they begin before the frame's time + radio_latency + camera_delay, when the
+        answer's commands take effect at the earliest), and, when that is all of the next frame (a
+        delay of a frame period or more), its rendering too. The same run, step for step, as
+        computing it all after the answer."""
+        if self._physics(until_ns=self._state_ns + self.command_delay_ns):
+            self._precomputed = self._compose()
 
     def _await_answer(self) -> None:
         self.awaiting = {t: self.sim_ns for t in self.radio_teams}
@@ -400,8 +434,9 @@ class SimNode(Node):
         if not matched:
             self.get_logger().warning("lockstep: starting without a radio publisher or camera subscriber")
         self._start_timer.cancel()
-        if self._publish_frame():  # frame 0 at t = 0
+        if self._lockstep_publish(self._compose()):  # frame 0 at t = 0
             self._await_answer()
+            self._precompute()
         else:
             self._lockstep_next()
 
@@ -447,9 +482,11 @@ class SimNode(Node):
         if self._ready is None:
             t0 = time.monotonic()
             if self._started:
-                self._step_physics()
+                self._physics()
             self._started = True  # frame 0 at t = 0 has no physics before it
-            self._ready = (self.sim_ns, self._frame())
+            ns, truth, camera = self._compose()
+            self._publish_state(ns, truth)
+            self._ready = (ns, camera)
             self.lead.add(time.monotonic() - t0)
             due = self._exposure(self.sim_ns)
             if time.monotonic() < due:

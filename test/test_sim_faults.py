@@ -254,10 +254,17 @@ def test_camera_delay_holds_every_command_back(executor, spin, ros_context, dela
     assert all(d < 1e-5 for ns, d in moved.items() if ns < first)
 
 
-def run_hashes(executor, spin, ctx, seed):
+def run_hashes(executor, spin, ctx, seed, precompute=True, **params):
     cmd = lambda t: {i: (0.5 * math.sin(t * (i + 1)), 0.5 * math.cos(t * (i + 2))) for i in range(5)}
-    sim, bridge = run_sim(executor, spin, ctx, until=2.0, command=cmd, seed=seed, opponent="mix",
-                          preset="realistic", camera_drop=0.1)
+    params = dict(dict(seed=seed, opponent="mix", preset="realistic", camera_drop=0.1), **params)
+    if not precompute:  # everything after the answer, as lockstep did before it computed ahead
+        real = SimNode._precompute
+        SimNode._precompute = lambda self: None
+    try:
+        sim, bridge = run_sim(executor, spin, ctx, until=2.0, command=cmd, **params)
+    finally:
+        if not precompute:
+            SimNode._precompute = real
     images = [(convert.ns_from_stamp(m.header.stamp), hashlib.sha1(bytes(m.data)).hexdigest())
               for m in bridge.frames if m.header.stamp.sec < 2]
     truth = [(convert.ns_from_stamp(m.header.stamp), [(p.position.x, p.position.y) for p in m.poses])
@@ -266,6 +273,15 @@ def run_hashes(executor, spin, ctx, seed):
         executor.remove_node(n)
         n.destroy_node()
     return images, truth
+
+
+@pytest.mark.parametrize("preset", ["ideal", "realistic"])
+def test_lockstep_computing_ahead_while_waiting_changes_nothing(executor, spin, ros_context, preset):
+    """While a frame waits for its answer, lockstep computes the physics the answer cannot change
+    (ideal: 4 of 8 steps, a 15 ms delay; realistic: 50 ms, the whole next frame and its image):
+    the same images and truth as computing it all after the answer."""
+    assert run_hashes(executor, spin, ros_context, 5, preset=preset) == \
+        run_hashes(executor, spin, ros_context, 5, precompute=False, preset=preset)
 
 
 def test_realistic_lockstep_runs_are_reproducible_by_seed(executor, spin, ros_context):
