@@ -51,6 +51,7 @@ test/test_vision.py for the measurement):
 from __future__ import annotations
 
 import array
+import functools
 import math
 from dataclasses import dataclass, field as dc_field, fields
 from typing import Mapping, Optional
@@ -426,6 +427,21 @@ def _major_axis(cuu, cuv, cvv) -> np.ndarray:
     return np.column_stack([np.cos(ang), np.sin(ang)])
 
 
+@functools.lru_cache(maxsize=8)
+def _fit_grid(shift_range, shift_step, phi_range_deg, phi_step_deg, off, hw, hl):
+    """The marker fit's grid, the same for every robot of every frame (computed once per parameters):
+    (band, shifts, phis, cos(phis) (phi, 1), sin(phis) (phi, 1), shifts + bar offset (a, 1)).
+    The arrays are shared: read only."""
+    sh, ph = shift_range, math.radians(phi_range_deg)
+    band = sh * math.sqrt(2.0) + math.hypot(off + hw, hl) * ph
+    shifts = np.linspace(-sh, sh, 2 * max(1, int(round(sh / shift_step))) + 1)
+    phis = np.linspace(-ph, ph, 2 * max(1, int(round(phi_range_deg / phi_step_deg))) + 1)
+    out = (shifts, phis, np.cos(phis)[:, None], np.sin(phis)[:, None], (shifts + off)[:, None])
+    for a in out:
+        a.flags.writeable = False
+    return (band,) + out
+
+
 class _MarkerFit:
     """Fit of one robot's marker model (dot + bar) to its pixel masks.
 
@@ -476,10 +492,8 @@ class _MarkerFit:
         al, ac = rx * c0 + ry * s0, ry * c0 - rx * s0
         self.x0, self.y0, self.phi0 = x0, y0, phi0
         self.p = p
-        sh, ph = p.fit_shift_range, math.radians(p.fit_phi_range)
-        band = sh * math.sqrt(2.0) + math.hypot(off + hw, hl) * ph
-        self.shifts = np.linspace(-sh, sh, 2 * max(1, int(round(sh / p.fit_shift_step))) + 1)
-        self.phis = np.linspace(-ph, ph, 2 * max(1, int(round(p.fit_phi_range / p.fit_phi_step))) + 1)
+        band, self.shifts, self.phis, cos_phis, sin_phis, bar_shifts = _fit_grid(
+            p.fit_shift_range, p.fit_shift_step, p.fit_phi_range, p.fit_phi_step, off, hw, hl)
         # Dot: cost over the (a, b) grid, pixels near the circle only.
         rr = np.hypot(al, ac)
         near = np.abs(rr - r) <= band
@@ -492,13 +506,13 @@ class _MarkerFit:
         near = np.abs(out) <= band
         const += int((ob != (out <= 0))[~near].sum())
         bal, bac, bobs = al[near], ac[near], ob[near]
-        c, s = np.cos(self.phis)[:, None], np.sin(self.phis)[:, None]   # relative rotation
+        c, s = cos_phis, sin_phis     # relative rotation, (phi, 1)
         pa = bal * c + bac * s        # (phi, N): along the candidate heading, before the shift
         pb = bac * c - bal * s
         sgn = np.where(bobs, -1.0, 1.0).astype(np.float32)  # predicted on: +1 if not observed, -1 if observed
-        A = (np.abs(pa[:, None, :] - (self.shifts + off)[:, None]) <= hw) * sgn    # (phi, a, N)
+        A = (np.abs(pa[:, None, :] - bar_shifts) <= hw) * sgn                      # (phi, a, N), float32
         B = (np.abs(pb[:, :, None] - self.shifts) <= hl).astype(np.float32)        # (phi, N, b)
-        bar_cost = bobs.sum() + np.matmul(A.astype(np.float32), B)                  # (phi, a, b)
+        bar_cost = bobs.sum() + np.matmul(A, B)                                    # (phi, a, b)
         self.cost = bar_cost + self.dot_cost[None, :, :] + const                  # (phi, a, b)
 
     def estimate(self) -> tuple[float, float, float, float]:

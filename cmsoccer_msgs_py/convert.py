@@ -5,6 +5,7 @@ one-line reason, so that a node can log that line and skip the message.
 """
 from __future__ import annotations
 
+import array
 import math
 
 import numpy as np
@@ -111,8 +112,11 @@ def rgb_from_image(msg: Image) -> np.ndarray:
     data = msg.data
     if len(data) != step * h:
         raise Rejected("data_size", f"image data has {len(data)} bytes, expected step * height = {step * h}")
-    buf = np.frombuffer(bytes(data) if not isinstance(data, (bytes, bytearray, memoryview)) else data,
+    # rclpy hands uint8[] over as an array.array: a buffer numpy reads in place (bytes() of it
+    # copied all 389 KB of a 480x270 frame again); a plain list still needs the copy.
+    buf = np.frombuffer(data if isinstance(data, (bytes, bytearray, memoryview, array.array)) else bytes(data),
                         dtype=np.uint8)
+    buf.flags.writeable = False  # a view of the message: read only, like a view of bytes
     return buf.reshape(h, step)[:, : 3 * w].reshape(h, w, 3)
 
 
