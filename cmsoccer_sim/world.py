@@ -15,7 +15,9 @@ missing ball) move only these copies, so physics is never touched.
 """
 from __future__ import annotations
 
+import functools
 import math
+import sys
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -66,6 +68,20 @@ class Robot:
     visual: int = -1  # the visual-only copy the camera sees
 
 
+def rgb_of_rgba(rgba: np.ndarray) -> np.ndarray:
+    """(h, w, 3) of a C-contiguous (h, w, 4) uint8 image. On a little-endian machine by the bytes
+    of each pixel's uint32 (0.15 ms at 480x270 against 0.5 ms for numpy's strided 3-of-4 copy)."""
+    h, w, _ = rgba.shape
+    if sys.byteorder != "little" or not rgba.flags.c_contiguous:
+        return np.ascontiguousarray(rgba[:, :, :3])
+    v = rgba.view(np.uint32).reshape(-1)
+    out = np.empty((h * w, 3), np.uint8)
+    out[:, 0] = v
+    out[:, 1] = v >> 8
+    out[:, 2] = v >> 16
+    return out.reshape(h, w, 3)
+
+
 def _rgba(rgb, a=1.0):
     return [c / 255.0 for c in rgb] + [a]
 
@@ -76,6 +92,13 @@ class World:
     def __init__(self, params: WorldParams = WorldParams()):
         self.params = params
         self.pb = bullet_client.BulletClient(connection_mode=p.DIRECT)
+        # The calls of every physics step and frame, bound once: BulletClient looks each call up
+        # (getattr + inspect + a new partial) every time, 0.5 ms of a profiled frame.
+        bound = lambda f: functools.partial(f, physicsClientId=self.pb._client)  # noqa: E731
+        self._get_pose, self._get_velocity = bound(p.getBasePositionAndOrientation), bound(p.getBaseVelocity)
+        self._force, self._torque = bound(p.applyExternalForce), bound(p.applyExternalTorque)
+        self._step_sim, self._put = bound(p.stepSimulation), bound(p.resetBasePositionAndOrientation)
+        self._camera_image = bound(p.getCameraImage)
         self.pb.setGravity(0, 0, -GRAVITY)
         self.pb.setTimeStep(params.physics_dt)
         self.pb.setPhysicsEngineParameter(deterministicOverlappingPairs=1)
@@ -224,28 +247,32 @@ class World:
         self.robots[(team, robot_id)].cmd[:] = np.clip([v_left, v_right], -lim, lim)
 
     def robot_pose(self, team: str, robot_id: int) -> tuple[float, float, float]:
-        pos, quat = self.pb.getBasePositionAndOrientation(self.robots[(team, robot_id)].body)
+        pos, quat = self._get_pose(self.robots[(team, robot_id)].body)
         return (pos[0], pos[1], yaw_of(quat))
 
     def robot_velocity(self, team: str, robot_id: int) -> tuple[float, float, float]:
-        lin, ang = self.pb.getBaseVelocity(self.robots[(team, robot_id)].body)
+        lin, ang = self._get_velocity(self.robots[(team, robot_id)].body)
         return (lin[0], lin[1], ang[2])
 
     def ball_state(self) -> tuple[float, float, float, float]:
-        pos, _ = self.pb.getBasePositionAndOrientation(self.ball)
-        lin, _ = self.pb.getBaseVelocity(self.ball)
+        pos, _ = self._get_pose(self.ball)
+        lin, _ = self._get_velocity(self.ball)
         return (pos[0], pos[1], lin[0], lin[1])
 
     # --- dynamics -------------------------------------------------------------------------------
     def _drive(self, r: Robot, dt: float) -> None:
-        prm, pb = self.params, self.pb
-        # Motor: first-order lag towards the command, with an acceleration limit.
-        dv = (r.cmd - r.wheels) * min(1.0, dt / prm.motor_tau)
-        r.wheels += np.clip(dv, -prm.max_wheel_accel * dt, prm.max_wheel_accel * dt)
-        v_des = 0.5 * (r.wheels[0] + r.wheels[1])
-        w_des = (r.wheels[1] - r.wheels[0]) / prm.wheel_base
-        pos, quat = pb.getBasePositionAndOrientation(r.body)
-        lin, ang = pb.getBaseVelocity(r.body)
+        prm = self.params
+        # Motor: first-order lag towards the command, with an acceleration limit (in floats: the
+        # same arithmetic as on the 2-element arrays, without numpy's per-call cost).
+        k, lim = min(1.0, dt / prm.motor_tau), prm.max_wheel_accel * dt
+        (c0, c1), (w0, w1) = r.cmd.tolist(), r.wheels.tolist()
+        w0 += min(max((c0 - w0) * k, -lim), lim)
+        w1 += min(max((c1 - w1) * k, -lim), lim)
+        r.wheels[0], r.wheels[1] = w0, w1
+        v_des = 0.5 * (w0 + w1)
+        w_des = (w1 - w0) / prm.wheel_base
+        pos, quat = self._get_pose(r.body)
+        lin, ang = self._get_velocity(r.body)
         phi = yaw_of(quat)
         c, s = math.cos(phi), math.sin(phi)
         v_fwd = lin[0] * c + lin[1] * s
@@ -263,19 +290,19 @@ class World:
         tau_max = f_max * prm.wheel_base / 2.0
         tau = max(-tau_max, min(tau_max, izz / (2.0 * dt) * (w_des - ang[2])))
         fx, fy = f_fwd * c - f_lat * s, f_fwd * s + f_lat * c
-        pb.applyExternalForce(r.body, -1, [fx, fy, 0.0], pos, p.WORLD_FRAME)
-        pb.applyExternalTorque(r.body, -1, [0.0, 0.0, tau], p.WORLD_FRAME)
+        self._force(r.body, -1, [fx, fy, 0.0], pos, p.WORLD_FRAME)
+        self._torque(r.body, -1, [0.0, 0.0, tau], p.WORLD_FRAME)
 
     def _roll_ball(self) -> None:
-        lin, _ = self.pb.getBaseVelocity(self.ball)
+        lin, _ = self._get_velocity(self.ball)
         speed = math.hypot(lin[0], lin[1])
         if speed < 1e-4:
             return
         # Constant rolling deceleration, but never enough to reverse the ball in one step.
         a = min(self.params.ball_rolling_decel, speed / self.params.physics_dt)
         f = BALL_MASS * a / speed
-        pos, _ = self.pb.getBasePositionAndOrientation(self.ball)
-        self.pb.applyExternalForce(self.ball, -1, [-f * lin[0], -f * lin[1], 0.0], pos, p.WORLD_FRAME)
+        pos, _ = self._get_pose(self.ball)
+        self._force(self.ball, -1, [-f * lin[0], -f * lin[1], 0.0], pos, p.WORLD_FRAME)
 
     def step(self) -> None:
         """Advance one physics step (params.physics_dt)."""
@@ -283,14 +310,14 @@ class World:
         for r in self.robots.values():
             self._drive(r, dt)
         self._roll_ball()
-        self.pb.stepSimulation()
+        self._step_sim()
         self.time += dt
 
     # --- camera ---------------------------------------------------------------------------------
     def scene(self) -> tuple[np.ndarray, np.ndarray]:
         """The bodies' exact poses as the camera would draw them: robots (n, 7) in the order of
         self.robots and the ball (7,), each (x, y, z, qx, qy, qz, qw)."""
-        get = self.pb.getBasePositionAndOrientation
+        get = self._get_pose
         robots = np.array([[*pos, *quat] for pos, quat in (get(r.body) for r in self.robots.values())])
         pos, quat = get(self.ball)
         return robots, np.array([*pos, *quat])
@@ -307,18 +334,18 @@ class World:
             scene_robots, scene_ball = self.scene()
             robots = scene_robots if robots is None else robots
             ball = scene_ball if ball is None else ball
-        put = self.pb.resetBasePositionAndOrientation
+        put = self._put
         for r, pose in zip(self.robots.values(), robots, strict=True):
             put(r.visual, pose[:3].tolist(), pose[3:].tolist())
         if show_ball:
             put(self.ball_visual, ball[:3].tolist(), ball[3:].tolist())
         else:  # below the floor, beyond the far plane
             put(self.ball_visual, [0.0, 0.0, -50.0], [0.0, 0.0, 0.0, 1.0])
-        _, _, rgba, _, _ = self.pb.getCameraImage(
+        _, _, rgba, _, _ = self._camera_image(
             prm.camera_width, prm.camera_height, self._view, self._proj, shadow=0,
             lightDirection=[0, 0, 1], renderer=p.ER_TINY_RENDERER, flags=p.ER_NO_SEGMENTATION_MASK)
-        rgba = np.asarray(rgba, dtype=np.uint8).reshape(prm.camera_height, prm.camera_width, 4)
-        return np.ascontiguousarray(rgba[:, :, :3])
+        rgba = np.ascontiguousarray(rgba, dtype=np.uint8).reshape(prm.camera_height, prm.camera_width, 4)
+        return rgb_of_rgba(rgba)
 
     def close(self) -> None:
         try:
