@@ -6,7 +6,7 @@ usage() {
   cat <<'USAGE'
 usage: ./launch.sh [--duration S] [--seed N] [--clock realtime|lockstep] [--opponent POLICY]
                    [--selector S] [--no-record] [--bags DIR] [--logs DIR] [--keep-going]
-                   [--sched none|nice|rt] [--help]
+                   [--sched none|nice|rt] [--preset ideal|realistic] [--help]
 
 Starts every node of the graph as its own process (logs per node under
 runs/<UTC time>_<seed>/), plays until --duration sim seconds have passed,
@@ -26,15 +26,17 @@ written NUL-separated to <run folder>/<node>.cmd (to restart one by hand).
                   still reported at the end, with a non-zero exit
   --sched S       CPU scheduling of the nodes: rt (default) runs the camera-to-radio
                   path (vision_tracker, the motion_controllers, radio_bridge at
-                  SCHED_FIFO 10, the sim at 5) ahead of every ordinary process and
-                  the nodes off it (ball_filter, team, bag_recorder) at nice 10; rt
-                  needs CAP_SYS_NICE (without it: nice); nice only the latter; none
+                  SCHED_FIFO 10, the sim at 5) ahead of every ordinary process and,
+                  in real time, the nodes off it (ball_filter, team, bag_recorder)
+                  at nice 10 (in lockstep at SCHED_FIFO 10 too); rt needs
+                  CAP_SYS_NICE (without it: nice); nice only the nice 10 part; none
                   leaves all as started. README, latency section: what each measured.
+  --preset P      the sim's fault preset: ideal (default, config/sim.yaml) or realistic
   --help          this text
 USAGE
 }
 
-DURATION=60 SEED=1 CLOCK=realtime OPPONENT=mix RECORD=1 SELECTOR=paper BAGS="" LOGS="" KEEP_GOING=0 SCHED=rt
+DURATION=60 SEED=1 CLOCK=realtime OPPONENT=mix RECORD=1 SELECTOR=paper BAGS="" LOGS="" KEEP_GOING=0 SCHED=rt PRESET=""
 while [ $# -gt 0 ]; do
   case "$1" in
     --duration) DURATION="$2"; shift 2 ;;
@@ -47,12 +49,14 @@ while [ $# -gt 0 ]; do
     --logs) LOGS="$2"; shift 2 ;;
     --keep-going) KEEP_GOING=1; shift ;;
     --sched) SCHED="$2"; shift 2 ;;
+    --preset) PRESET="$2"; shift 2 ;;
     -h|--help) usage; exit 0 ;;
     *) echo "launch.sh: unknown option $1" >&2; usage >&2; exit 2 ;;
   esac
 done
 case "$CLOCK" in realtime|lockstep) ;; *) echo "launch.sh: --clock must be realtime or lockstep" >&2; exit 2 ;; esac
 case "$SCHED" in none|nice|rt) ;; *) echo "launch.sh: --sched must be none, nice or rt" >&2; exit 2 ;; esac
+case "$PRESET" in ""|ideal|realistic) ;; *) echo "launch.sh: --preset must be ideal or realistic" >&2; exit 2 ;; esac
 if [ "$SCHED" = rt ] && ! chrt -f 1 true 2>/dev/null; then
   echo "launch.sh: --sched rt: SCHED_FIFO not permitted here (CAP_SYS_NICE); using --sched nice" >&2
   SCHED=nice
@@ -77,10 +81,12 @@ STOPPING=0
 set_sched() { # set_sched NAME PID: node NAME's --sched priority, set at once (before python starts its
   # threads, which inherit it); NAME.cmd stays the plain command line (a node restarted from it runs
   # at the ordinary priority)
-  case "$SCHED:$1" in
-    none:*) ;;
-    *:ball_filter|*:team|*:bag_recorder) renice -n 10 -p "$2" >/dev/null ;;
-    rt:sim) chrt -a -f -p 5 "$2" ;;
+  # (lockstep: the nodes off the path keep the path's priority; lockstep waits only for the radio,
+  # and at nice 10 the team then made decisions for 13 % of the frames, 178 ms late)
+  case "$SCHED:$CLOCK:$1" in
+    none:*|nice:lockstep:*) ;;
+    *:realtime:ball_filter|*:realtime:team|*:realtime:bag_recorder) renice -n 10 -p "$2" >/dev/null ;;
+    rt:*:sim) chrt -a -f -p 5 "$2" ;;
     rt:*) chrt -a -f -p 10 "$2" ;;
   esac
 }
@@ -162,7 +168,8 @@ start team cmsoccer_control.team_node --params-file config/team.yaml "${ST[@]}" 
 start radio_bridge cmsoccer_control.radio_bridge_node --params-file config/radio_bridge.yaml "${ST[@]}"
 sleep 2 & wait $!  # `wait` returns at once on a signal (a foreground sleep would delay the trap)
 start sim cmsoccer_sim.sim_node --params-file config/sim.yaml \
-  -p duration:="$DURATION" -p seed:="$SEED" -p clock:="$CLOCK" -p opponent:="$OPPONENT" -p start_delay:=1.0
+  -p duration:="$DURATION" -p seed:="$SEED" -p clock:="$CLOCK" -p opponent:="$OPPONENT" -p start_delay:=1.0 \
+  ${PRESET:+-p preset:="$PRESET"}
 
 # Wait for the sim to finish (duration reached) or for any node to die; with
 # --keep-going only the sim ending (or a signal) stops the graph.

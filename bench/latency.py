@@ -222,6 +222,7 @@ def main():
     ap.add_argument("--clock", default="realtime", choices=("realtime", "lockstep"))
     ap.add_argument("--record", action="store_true", help="also run the bag recorder")
     ap.add_argument("--sched", choices=("none", "nice", "rt"), help="launch.sh --sched (default: launch.sh's)")
+    ap.add_argument("--preset", choices=("ideal", "realistic"), help="launch.sh --preset (the sim's faults)")
     ap.add_argument("--trace", action="store_true", help="per-callback timing in every node (bench/trace)")
     ap.add_argument("--profile", action="store_true", help="with --trace: cProfile every node")
     ap.add_argument("--no-plot", action="store_true", help="do not write docs/img/bench_latency.png")
@@ -235,6 +236,8 @@ def main():
     args = [str(Path(a.root) / "launch.sh"), "--clock", a.clock, "--duration", f"{total:g}"]
     if a.sched:
         args += ["--sched", a.sched]
+    if a.preset:
+        args += ["--preset", a.preset]
     if not a.record:
         args.append("--no-record")
     env = dict(os.environ)
