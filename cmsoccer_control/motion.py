@@ -129,7 +129,8 @@ class ControlParams:
                              take up; final_align turns to theta* there)
     obstacle_clearance m     radius of the clearance circle around an
                              obstacle centre (section 3.2): two robot radii
-                             (centre-to-centre contact) + 4 cm margin
+                             (centre-to-centre contact) + 10 cm margin (0.16 gave
+                             18 collisions per 100 crossings, 0.22 none)
     weights                  T_hat weights
     final_align              beyond the paper: turn in place to theta* once
                              within arrive_radius; False = paper rule alone
@@ -155,7 +156,7 @@ class ControlParams:
     v_max: float = 1.0
     c: float = 0.50
     c_stationary: float = 0.10
-    obstacle_clearance: float = 2.0 * ROBOT_RADIUS + 0.04
+    obstacle_clearance: float = 2.0 * ROBOT_RADIUS + 0.10
     weights: TimeWeights = TimeWeights()
     final_align: bool = True
     align_tolerance: float = math.radians(5.0)

@@ -34,7 +34,7 @@ PARAMS = [
     Param("c", 0.50, "clearance c of the theta' rule (paper 3.1) for moving targets f(t) "
           "(0.5 measured best for a rolling ball), m", 0.0, 1.0),
     Param("c_stationary", 0.10, "clearance c for stationary targets (positions to take up), m", 0.0, 1.0),
-    Param("obstacle_clearance", 2.0 * ROBOT_RADIUS + 0.04, "clearance circle radius around obstacles, m",
+    Param("obstacle_clearance", 2.0 * ROBOT_RADIUS + 0.10, "clearance circle radius around obstacles, m",
           0.0, 1.0),
     Param("final_align", True, "turn in place to theta* at the point (beyond the paper)"),
     Param("arrive_radius", 0.01, "position error accepted as arrived, m", 0.001, 0.5),

@@ -14,7 +14,7 @@
     # clearance c for stationary targets (positions to take up), m [0.0, 1.0]
     c_stationary: 0.1
     # clearance circle radius around obstacles, m [0.0, 1.0]
-    obstacle_clearance: 0.16
+    obstacle_clearance: 0.22
     # turn in place to theta* at the point (beyond the paper)
     final_align: true
     # position error accepted as arrived, m [0.001, 0.5]
