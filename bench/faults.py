@@ -69,6 +69,7 @@ from std_msgs.msg import UInt8MultiArray
 from cmsoccer_control.motion import wheels_from_twist
 from cmsoccer_control.radio_link import sanitize_wheels
 from cmsoccer_msgs_py import convert, radio, topics
+from cmsoccer_sim.match_stats import at_rest_from
 
 NS = convert.NS
 WATCHDOG = 0.1          # radio_bridge `watchdog`, s (config/radio_bridge.yaml)
@@ -270,19 +271,8 @@ class Probe(Node):
         return False
 
     def at_rest_by(self, robot, t0_ns, t1_ns, window_ns=NS // 10, tol=0.002, tol_phi=0.02):
-        """First truth stamp in [t0, t1] from which the robot moves < tol m and turns < tol_phi rad
-        in window_ns (0.02 m/s, 0.2 rad/s), or None."""
-        tr = list(self.truth)
-        for k, (s, p) in enumerate(tr):
-            if t0_ns <= s <= t1_ns:
-                later = next(((s2, p2) for s2, p2 in tr[k:] if s2 >= s + window_ns), None)
-                if later is None:
-                    return None
-                q = later[1][robot]
-                dphi = abs((q[2] - p[robot][2] + np.pi) % (2 * np.pi) - np.pi)
-                if np.linalg.norm(q[:2] - p[robot][:2]) < tol and dphi < tol_phi:
-                    return s
-        return None
+        """First truth stamp in [t0, t1] from which the robot is at rest (match_stats.at_rest_from)."""
+        return at_rest_from(self.truth, robot, t0_ns, t1_ns, window_ns, tol, tol_phi)
 
     def lag_ms(self, t0: float, t1: float) -> tuple[float, float]:
         """Median and p95 of (arrival - exposure) of the radio packets that arrived in [t0, t1] (wall), ms."""

@@ -87,3 +87,25 @@ def match_stats(t, ball, robots: dict, touch_margin: float = 0.01, shot_window: 
         for x, end in zip(ts, bounds[1:]):
             st.possession[x.team] += (end - x.t) / st.duration
     return st
+
+
+def at_rest_from(truth, robot: int, t0_ns: int, t1_ns: int, window_ns: int = 100_000_000,
+                 tol: float = 0.002, tol_phi: float = 0.02):
+    """The first truth stamp in [t0_ns, t1_ns] from which `robot` moves less than `tol` m and turns
+    less than `tol_phi` rad within `window_ns` (defaults: 0.02 m/s, 0.2 rad/s), or None.
+
+    truth: a time-ordered sequence of (stamp ns, (N, 3) array of x, y, phi per robot). None also
+    when the truth ends before a window closes. Only the first stop counts (a team-mate may push
+    the robot later).
+    """
+    tr = list(truth)
+    for k, (s, p) in enumerate(tr):
+        if t0_ns <= s <= t1_ns:
+            later = next(((s2, p2) for s2, p2 in tr[k:] if s2 >= s + window_ns), None)
+            if later is None:
+                return None
+            q = later[1][robot]
+            dphi = abs((q[2] - p[robot][2] + np.pi) % (2 * np.pi) - np.pi)
+            if np.linalg.norm(q[:2] - p[robot][:2]) < tol and dphi < tol_phi:
+                return s
+    return None

@@ -30,6 +30,7 @@ from cmsoccer_control.radio_bridge_node import RadioBridgeNode
 from cmsoccer_control.team_node import TeamNode
 from cmsoccer_control.vision_tracker_node import VisionTrackerNode
 from cmsoccer_msgs_py import bag, convert, radio, topics
+from cmsoccer_sim.match_stats import at_rest_from
 from cmsoccer_sim.sim_node import SimNode
 
 NS = convert.NS
@@ -75,19 +76,8 @@ class Probe(Node):
                 and (before_ns is None or p.stamp_ns < before_ns)]
 
     def at_rest_by(self, robot, t0_ns, t1_ns, window_ns=NS // 10, tol=0.002, tol_phi=0.02):
-        """The first truth stamp in [t0, t1] from which the robot moves less than `tol` m and turns
-        less than `tol_phi` rad in `window_ns` (0.02 m/s, 0.2 rad/s), or None. (Only the first stop
-        counts: a team-mate may push it later.)"""
-        for k, (s, p) in enumerate(self.truth):
-            if t0_ns <= s <= t1_ns:
-                later = next(((s2, p2) for s2, p2 in self.truth[k:] if s2 >= s + window_ns), None)
-                if later is None:
-                    return None
-                q = later[1][robot]
-                dphi = abs((q[2] - p[robot][2] + np.pi) % (2 * np.pi) - np.pi)
-                if np.linalg.norm(q[:2] - p[robot][:2]) < tol and dphi < tol_phi:
-                    return s
-        return None
+        """First truth stamp in [t0, t1] from which the robot is at rest (match_stats.at_rest_from)."""
+        return at_rest_from(self.truth, robot, t0_ns, t1_ns, window_ns, tol, tol_phi)
 
 
 def controller(ctx, i):

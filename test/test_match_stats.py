@@ -36,3 +36,16 @@ def test_lost_pass_and_possession_split():
     assert st.passes["yellow"] == 1 and st.passes_completed["yellow"] == 0
     assert 0.45 < st.possession["yellow"] < 0.55 and 0.45 < st.possession["blue"] < 0.55
     assert len(touches(t, ball, {"yellow": yellow, "blue": blue})) == 2
+
+
+def test_at_rest_from_finds_the_first_stop():
+    from cmsoccer_sim.match_stats import at_rest_from
+    ms = 1_000_000
+    truth = []
+    for k in range(30):                      # robot 0 moves 1 cm a frame until k = 10, then stops
+        x = 0.01 * min(k, 10)
+        truth.append((k * 33 * ms, np.array([[x, 0.0, 0.0], [0.0, 0.0, 0.0]])))
+    assert at_rest_from(truth, 0, 0, 29 * 33 * ms) == 10 * 33 * ms
+    assert at_rest_from(truth, 1, 0, 29 * 33 * ms) == 0
+    assert at_rest_from(truth, 0, 0, 5 * 33 * ms) is None      # still moving in the asked range
+    assert at_rest_from(truth[:12], 0, 0, 29 * 33 * ms) is None   # the truth ends before the window
