@@ -215,6 +215,35 @@ def trace_report(folder: Path) -> str:
     return "\n".join(out)
 
 
+def plot(series, result) -> None:
+    """docs/img/bench_latency.png: per stage, the distribution of ms after exposure (log axis)."""
+    plt = pyplot()
+    fig, ax = plt.subplots(figsize=(8.5, 4.4))
+    names = [s for s in STAGES if len(series.get(s, []))]
+    data = [np.maximum(np.asarray(series[s], float), 0.05) for s in names]
+    ax.boxplot(data, vert=False, whis=(1, 99), showfliers=False)
+    for k, d in enumerate(data, start=1):
+        ax.plot([d.max()], [k], "k|", ms=9)
+        ax.annotate(f"p50 {np.percentile(d, 50):.1f}, p99 {np.percentile(d, 99):.1f}, max {d.max():.0f}",
+                    (d.max(), k), xytext=(6, -3), textcoords="offset points", fontsize=7)
+    ax.set_xscale("log")
+    ax.set_xlim(0.3, max(200.0, 4 * max(float(d.max()) for d in data)))
+    ax.axvline(5, color="tab:green", lw=0.8, ls="--")
+    ax.axvline(10, color="tab:red", lw=0.8, ls="--")
+    ax.set_yticks(range(1, len(names) + 1), names)
+    ax.invert_yaxis()
+    ax.set_xlabel("ms after exposure, log scale (box p25-p75, line p50, whiskers p1-p99, | max; "
+                  "dashed: 5 and 10 ms)", fontsize=8)
+    ax.set_title(f"Camera-to-radio latency per stage, full graph in real time ({result['seconds']:g} s): "
+                 f"{100 * result['answered_fraction']:.2f} % of frames answered\n"
+                 f"{result['load_start']} at start, {result['load_end'].split('average ')[-1]} at end",
+                 fontsize=9)
+    ax.grid(axis="x", alpha=0.3, which="both")
+    fig.tight_layout()
+    fig.savefig(IMG / "bench_latency.png", dpi=110)
+    progress(f"wrote {IMG / 'bench_latency.png'}")
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--seconds", type=float, default=60.0, help="measured sim seconds (after the warm-up)")
@@ -228,9 +257,14 @@ def main():
     ap.add_argument("--no-plot", action="store_true", help="do not write docs/img/bench_latency.png")
     ap.add_argument("--json", help="also write the figures to this JSON file")
     ap.add_argument("--label", default="", help="a name for this run in the output (A/B comparisons)")
+    ap.add_argument("--replot", metavar="JSON", help="only redraw the figure from a --json file of a real-time run")
     ap.add_argument("--root", default=str(ROOT), help="run DIR/launch.sh: a copy of the tree with other code "
                     "(A/B against a baseline in the same session; its .venv may be a link to this one)")
     a = ap.parse_args()
+    if a.replot:
+        result = json.loads(Path(a.replot).read_text())
+        plot({k: np.array(v) for k, v in result["series_ms"].items()}, result)
+        return
     lockstep = a.clock == "lockstep"
     total = a.seconds + a.warmup + 1
     args = [str(Path(a.root) / "launch.sh"), "--clock", a.clock, "--duration", f"{total:g}"]
@@ -358,23 +392,10 @@ def main():
         print(f"\nPer-callback trace ({trace_dir})\n")
         print(trace_report(trace_dir))
     if a.json:
+        result["series_ms"] = {st: [round(float(x), 3) for x in v] for st, v in series.items()}
         Path(a.json).write_text(json.dumps(result, indent=1))
     if not a.no_plot and not lockstep:
-        plt = pyplot()
-        fig, ax = plt.subplots(figsize=(8, 4.2))
-        names = [s for s in STAGES if len(series[s])]
-        ax.boxplot([series[s] for s in names], vert=False, whis=(1, 99), showfliers=False)
-        for k, s in enumerate(names, start=1):
-            ax.plot([series[s].max()], [k], "k|", ms=8)
-        ax.set_yticks(range(1, len(names) + 1), names)
-        ax.invert_yaxis()
-        ax.set_xlabel("ms after exposure (box: p25-p75, line: p50, whiskers: p1-p99, |: max)")
-        ax.set_title(f"Camera-to-radio latency per stage, full graph in real time ({a.seconds:g} s)\n"
-                     f"{100 * frac:.1f} % of frames answered; {load1}", fontsize=10)
-        ax.grid(axis="x", alpha=0.3)
-        fig.tight_layout()
-        fig.savefig(IMG / "bench_latency.png", dpi=110)
-        progress(f"wrote {IMG / 'bench_latency.png'}")
+        plot(series, result)
     rclpy.try_shutdown()
 
 
