@@ -575,10 +575,11 @@ def _turn_in_place(phi: float, theta: float, v: float) -> Tuple[float, float]:
     return -s, s
 
 
-def _drive(pose, goal, obstacles, params, speed, c):
-    """theta' (3.1, clearance c) -> theta'' (3.2) -> eq. 1 at `speed` towards goal."""
+def _drive(pose, goal, obstacles, params, speed, c, th1=None):
+    """theta' (3.1, clearance c; or th1 as given) -> theta'' (3.2) -> eq. 1 at `speed` towards goal."""
     d = math.hypot(goal[0] - pose[0], goal[1] - pose[1])
-    th1 = clearance_direction(pose, goal, clearance_room(goal, c, params.field))
+    if th1 is None:
+        th1 = clearance_direction(pose, goal, clearance_room(goal, c, params.field))
     th2 = avoid_obstacles(pose, th1, obstacles, params.obstacle_clearance,
                           max_range=d, target_xy=goal)
     if d <= _EPS:
@@ -627,14 +628,11 @@ def final_approach(pose: Pose, target: Sequence[float], width: float, reach: flo
 def _control_moving(pose, f, obstacles, p: ControlParams) -> ControlOutput:
     res = intercept(pose, f, p.weights, p.dt, p.horizon, p.v_max)
     th = final_approach(pose, res.target, p.approach_width, p.approach_reach)
+    v_l, v_r, th1, th2 = _drive(pose, res.target, obstacles, p, res.speed, p.c, th1=th)
     if th is not None:
-        d = math.hypot(res.target[0] - pose[0], res.target[1] - pose[1])
-        th2 = avoid_obstacles(pose, th, obstacles, p.obstacle_clearance, max_range=d, target_xy=res.target)
-        v_l, v_r = wheel_velocities_for_direction(pose[2], th2, res.speed)
-        v_l, v_r = limit_turn(v_l, v_r, wrap_angle(th2 - pose[2]), p.turn_gain, p.wheel_base)
-        return ControlOutput(v_l, v_r, th, th2, res.t_hat, res.t_star, "final_approach")
-    v_l, v_r, th1, th2 = _drive(pose, res.target, obstacles, p, res.speed, p.c)
-    reason = "intercept" if res.found else "no_intercept_chase_last"
+        reason = "final_approach"
+    else:
+        reason = "intercept" if res.found else "no_intercept_chase_last"
     return ControlOutput(v_l, v_r, th1, th2, res.t_hat, res.t_star, reason)
 
 

@@ -38,8 +38,8 @@ PARAMS = [
           0.0, 1.0),
     Param("final_align", True, "turn in place to theta* at the point (beyond the paper)"),
     Param("arrive_radius", 0.01, "position error accepted as arrived, m", 0.001, 0.5),
-    Param("turn_gain", 4.0, "turn rate cap: at most turn_gain |alpha| rad/s (beyond the paper; 0 = eq. 1 as is), 1/s",
-          0.0, 100.0),
+    Param("turn_gain", 4.0, "turn rate cap: at most turn_gain |alpha| rad/s (beyond the paper; "
+          "0 = eq. 1 as is), 1/s", 0.0, 100.0),
     Param("decel", 1.5, "braking the stationary approach allows for (beyond the paper; 0 = none), m/s^2",
           0.0, 20.0),
     Param("latency", 0.1, "loop delay the stopping distance allows for, s", 0.0, 1.0),
@@ -122,7 +122,8 @@ class MotionControllerNode(Node):
             self._stop(ns, f"/vision/{self.p.team} has {len(poses)} poses, no robot {self.p.robot_id}")
             return
         me = poses[self.p.robot_id]
-        mates = np.array([(q.x, q.y) for i, q in enumerate(poses) if i != self.p.robot_id and q.valid]).reshape(-1, 2)
+        mates = [(q.x, q.y) for i, q in enumerate(poses) if i != self.p.robot_id and q.valid]
+        mates = np.array(mates).reshape(-1, 2)
         self.mates = self._track(self.mates, ns, mates)
         if me.valid:
             self.last_seen_ns = ns

@@ -17,11 +17,10 @@ from sensor_msgs.msg import CameraInfo, Image
 from std_msgs.msg import Header
 
 from cmsoccer_msgs_py.field import FRAME_ID, HALF_LENGTH, HALF_WIDTH
-
-TARGET_MARGIN = 1.0   # m beyond the field's half-length / half-width that a target may lie
 from cmsoccer_msgs_py.types import BallState, CameraModel, Pose2D
 
 NS = 1_000_000_000
+TARGET_MARGIN = 1.0   # m beyond the field's half-length / half-width that a target may lie
 
 
 class Rejected(ValueError):
