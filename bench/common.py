@@ -31,3 +31,15 @@ def pyplot():
     import matplotlib.pyplot as plt
     IMG.mkdir(parents=True, exist_ok=True)
     return plt
+
+
+def parse_value(text: str):
+    """A --ctrl / --sim value: true/false, an int, a float, else the string itself."""
+    if text.lower() in ("true", "false"):
+        return text.lower() == "true"
+    for kind in (int, float):
+        try:
+            return kind(text)
+        except ValueError:
+            pass
+    return text

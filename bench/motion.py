@@ -52,7 +52,7 @@ from typing import Optional
 
 import numpy as np
 
-from common import IMG, ROOT, progress, pyplot, table  # noqa: I001
+from common import IMG, ROOT, parse_value, progress, pyplot, table  # noqa: I001
 
 import rclpy
 from geometry_msgs.msg import TwistStamped
@@ -691,18 +691,6 @@ GRAPH_STATS = []
 
 EXTRA_CTRL: dict = {}   # --ctrl: MotionControllerNode parameters for every configuration (theirs win)
 EXTRA_SIM: dict = {}    # --sim: SimNode parameters for every graph
-
-
-def parse_value(text: str):
-    """A --ctrl / --sim value: true/false, an int, a float, else the string itself."""
-    if text.lower() in ("true", "false"):
-        return text.lower() == "true"
-    for kind in (int, float):
-        try:
-            return kind(text)
-        except ValueError:
-            pass
-    return text
 
 
 def with_graph(name, fn, **graph_kw):

@@ -10,10 +10,13 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from cmsoccer_msgs_py.field import (GOAL_WIDTH, HALF_LENGTH, HALF_WIDTH, ROBOT_RADIUS, attack_sign,
                                     goal_attacked_by, goal_defended_by)
 
-GOALIE, ACTIVE, RECEIVER, DEFENDER, SUPPORT = "goalie", "active", "receiver", "defender", "support"
+GOALIE, ACTIVE, RECEIVER, DEFENDER, SUPPORT, MARKER, PRESSER = (
+    "goalie", "active", "receiver", "defender", "support", "marker", "presser")
 MARGIN = ROBOT_RADIUS + 0.03
 
 
@@ -22,19 +25,34 @@ def _clamp(x: float, y: float) -> tuple[float, float]:
             max(-HALF_WIDTH + MARGIN, min(HALF_WIDTH - MARGIN, y)))
 
 
-def goalie_target(ball, team: str) -> tuple[float, float, float]:
+def goalie_target(ball, team: str, path=None) -> tuple[float, float, float]:
     """On our goal line, at the ball's y clamped to the mouth, facing along the line
-    (a differential-drive keeper moves fastest along its heading)."""
+    (a differential-drive keeper moves fastest along its heading). With the ball's
+    predicted path ((K, 2) positions), the y where it first crosses the keeper's line
+    instead, if it does."""
     g = goal_defended_by(team)
-    x = g.x + attack_sign(team) * (ROBOT_RADIUS + 0.02)
-    y = max(-GOAL_WIDTH / 2 + ROBOT_RADIUS / 2, min(GOAL_WIDTH / 2 - ROBOT_RADIUS / 2, ball[1]))
+    s = attack_sign(team)
+    x = g.x + s * (ROBOT_RADIUS + 0.02)
+    y = ball[1]
+    if path is not None and len(path):
+        ahead = np.flatnonzero(s * (np.asarray(path)[:, 0] - x) <= 0.0)
+        if len(ahead):
+            y = float(path[ahead[0], 1])
+    y = max(-GOAL_WIDTH / 2 + ROBOT_RADIUS / 2, min(GOAL_WIDTH / 2 - ROBOT_RADIUS / 2, y))
     return (x, y, math.pi / 2)
 
 
-def defender_target(ball, team: str, fraction: float = 0.35) -> tuple[float, float, float]:
-    """On the line from our goal centre to the ball, `fraction` of the way, facing the ball."""
+def defender_target(ball, team: str, fraction: float = 0.35, gap: float = 0.0) -> tuple[float, float, float]:
+    """On the line from our goal centre to the ball, facing the ball: `fraction` of the way
+    from the goal, or, with gap > 0, `gap` m short of the ball (a block in the way of an
+    opponent pushing the ball at our goal), but no nearer our goal than `fraction` of the way."""
     gx, gy = goal_defended_by(team).centre
-    x, y = _clamp(gx + fraction * (ball[0] - gx), gy + fraction * (ball[1] - gy))
+    dx, dy = ball[0] - gx, ball[1] - gy
+    d = math.hypot(dx, dy)
+    f = fraction
+    if gap > 0.0 and d > 0.0:
+        f = max(fraction, 1.0 - gap / d)
+    x, y = _clamp(gx + f * dx, gy + f * dy)
     return (x, y, math.atan2(ball[1] - y, ball[0] - x))
 
 
@@ -50,11 +68,43 @@ def support_target(ball, team: str, k: int = 0) -> tuple[float, float, float]:
     return (x, y, math.atan2(gy - y, gx - x))
 
 
+def mark_target(opponent_xy, ball, gap: float = 2 * ROBOT_RADIUS + 0.02) -> tuple[float, float, float]:
+    """Between an opponent and the ball, `gap` from the opponent's centre (a screen: the
+    opponent's way to the ball is blocked), facing the opponent; never nearer the ball than
+    the ball's and a robot's radius plus 3 cm (the marker must not push the ball itself)."""
+    ox, oy = opponent_xy[0], opponent_xy[1]
+    dx, dy = ball[0] - ox, ball[1] - oy
+    d = math.hypot(dx, dy)
+    if d < 1e-9:
+        return (*_clamp(ox, oy), 0.0)
+    keep = ROBOT_RADIUS + 0.05
+    s = min(gap, max(0.0, d - keep)) / d
+    x, y = _clamp(ox + s * dx, oy + s * dy)
+    return (x, y, math.atan2(oy - y, ox - x))
+
+
 def receiver_target(receiver_xy, lead_point, team: str) -> tuple[float, float, float]:
     """Where the pass is aimed, facing their goal (ready to shoot on arrival)."""
     gx, gy = goal_attacked_by(team).centre
     x, y = _clamp(*lead_point)
     return (x, y, math.atan2(gy - y, gx - x))
+
+
+def in_defense_area(xy, team: str, depth: float, half_width: float) -> bool:
+    """Whether (x, y) is within `depth` of our goal line and `half_width` of its centre line."""
+    s = attack_sign(team)
+    gx = goal_defended_by(team).x
+    return 0.0 <= s * (xy[0] - gx) <= depth and abs(xy[1]) <= half_width
+
+
+def outside_defense_area(target, team: str, depth: float, half_width: float, margin: float = ROBOT_RADIUS):
+    """A target (x, y, theta) moved out of our defense area (the goalie's alone) to its edge,
+    `margin` beyond it, along x; targets outside stay as they are."""
+    if depth <= 0.0 or not in_defense_area(target, team, depth + margin, half_width + margin):
+        return target
+    s = attack_sign(team)
+    gx = goal_defended_by(team).x
+    return (gx + s * (depth + margin), target[1], target[2])
 
 
 def assign_roles(ids, active: int | None, receiver: int | None, goalie: int = 0) -> dict[int, str]:

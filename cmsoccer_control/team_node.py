@@ -15,20 +15,17 @@ from diagnostic_msgs.msg import DiagnosticArray
 from nav_msgs.msg import Path
 from rclpy.node import Node
 
-from cmsoccer_control import roles
-from cmsoccer_control.motion import intercept, time_estimate
-from cmsoccer_control.team_play import (HysteresisSelector, ProbabilityParams, action_values,
-                                        enumerate_candidates, pass_direction, select_always_shoot,
-                                        select_pass_nearest)
+from cmsoccer_control import team_plan
+from cmsoccer_control.team_play import HysteresisSelector, ProbabilityParams, action_values
 from cmsoccer_control.weights import load_weights
 from cmsoccer_msgs_py import convert, topics
-from cmsoccer_msgs_py.field import ROBOTS_PER_TEAM, TEAMS, goal_attacked_by, other_team
+from cmsoccer_msgs_py.field import ROBOTS_PER_TEAM, TEAMS, other_team
 from cmsoccer_msgs_py.params import Param, dataclass_params, declare_all
 from cmsoccer_msgs_py.paths import config_file
 from cmsoccer_msgs_py.runner import run
 
 NS = convert.NS
-DT = 1.0 / 30.0
+DT = team_plan.DT
 
 PROB_DOCS = {
     "shoot_max": ("Pr_shoot with a wide-open goal close by", 0.0, 1.0),
@@ -46,7 +43,7 @@ PROB_DOCS = {
 PARAMS = [
     Param("team", "yellow", "our team", choices=TEAMS),
     Param("selector", "paper", "action selection: the paper's Value = Pr / T_hat, or a baseline",
-          choices=("paper", "always_shoot", "pass_nearest")),
+          choices=team_plan.SELECTORS),
     Param("goalie_id", 0, "our robot that keeps goal (not an attacker)", 0, 4),
     Param("hysteresis", 0.10, "switch the selected action only if another is this much better", 0.0, 10.0),
     Param("pass_lead", 0.05, "a pass aims this far in front of the receiver, m", 0.0, 1.0),
@@ -62,10 +59,11 @@ class TeamNode(Node):
         super().__init__("team", **kwargs)
         p = self.p = declare_all(self, PARAMS)
         self.team, self.opp = p.team, other_team(p.team)
-        self.goal = goal_attacked_by(self.team)
         self.prob = ProbabilityParams.from_dict({k: getattr(p, k) for k in PROB_DOCS})
         self.weights = load_weights(p.weights_file or config_file("motion_weights.yaml"))
         self.selector = HysteresisSelector(p.hysteresis)
+        self.team_params = team_plan.TeamParams(team=p.team, selector=p.selector, goalie_id=p.goalie_id,
+                                                pass_lead=p.pass_lead, horizon=p.horizon)
         self.ball = None           # (ns, x, y, vx, vy)
         self.prediction = None     # (ns, (N, 2) positions at t = (k+1) DT)
         self.opponents = np.zeros((0, 2))
@@ -120,52 +118,18 @@ class TeamNode(Node):
         poses = {i: q.as_tuple() for i, q in enumerate(convert.poses_from_array(msg)) if q.valid}
         path = self.ball_path(ns)
         if path is None:
-            for i in poses:
-                self.publish_target(i, ns, roles.goalie_target((0, 0), self.team) if i == self.p.goalie_id
-                                    else roles.defender_target((0.0, 0.0), self.team, 0.2 + 0.15 * i))
-            return
-        ball = (float(path[0, 0]), float(path[0, 1]))
-        attackers = {i: q for i, q in poses.items() if i != self.p.goalie_id}
-
-        def t_hat(robot_id, point, theta):
-            pose = poses[robot_id]
-            if point[0] == ball[0] and point[1] == ball[1]:  # the ball itself: it moves, intercept it
-                f = np.column_stack([path, np.full(len(path), theta)])
-                res = intercept(pose, f, self.weights, DT, self.p.horizon)
-                return res.t_star if res.found else max(res.t_hat, self.p.horizon)
-            return time_estimate(pose, (point[0], point[1], theta), self.weights)
-
-        cands = enumerate_candidates(attackers, ball, self.goal, self.opponents, t_hat, self.prob,
-                                     lead=self.p.pass_lead) if attackers else []
-        chosen = self.select(cands, attackers)
-        active = receiver = None
-        if chosen is not None:
-            c = cands[chosen]
-            active, receiver = c.attacker, c.receiver
-            stamps = [ns + k * NS // 30 for k in range(len(path))]
-            f = [(x, y, c.theta_star) for x, y in path]
-            self.pub_target[active].publish(convert.path_from_poses(ns, f, stamps))
-        for i, role in roles.assign_roles(poses, active, receiver, self.p.goalie_id).items():
-            if role == roles.GOALIE:
-                self.publish_target(i, ns, roles.goalie_target(ball, self.team))
-            elif role == roles.RECEIVER:
-                th = pass_direction(ball, poses[i][:2], self.p.pass_lead, goal=self.goal)
-                lead = (poses[i][0] + self.p.pass_lead * math.cos(th), poses[i][1] + self.p.pass_lead * math.sin(th))
-                self.publish_target(i, ns, roles.receiver_target(poses[i][:2], lead, self.team))
-            elif role == roles.DEFENDER:
-                self.publish_target(i, ns, roles.defender_target(ball, self.team))
-            elif role == roles.SUPPORT:
-                self.publish_target(i, ns, roles.support_target(ball, self.team, k=i % 2))
-        self.publish_decision(msg.header, cands, chosen, ns)
-
-    def select(self, cands, attackers):
-        if not cands:
-            return None
-        if self.p.selector == "always_shoot":
-            return select_always_shoot(cands)
-        if self.p.selector == "pass_nearest":
-            return select_pass_nearest(cands, attackers)
-        return self.selector.select(cands)
+            plan = team_plan.formation(poses, self.team, self.p.goalie_id)
+        else:
+            plan = team_plan.plan_frame(poses, path, self.opponents, self.weights, self.prob, self.team_params,
+                                        self.selector)
+        for i, target in plan.targets.items():
+            if isinstance(target, np.ndarray):  # a trajectory f(k DT), stamped from this frame on
+                stamps = [ns + k * NS // 30 for k in range(len(target))]
+                self.pub_target[i].publish(convert.path_from_poses(ns, [tuple(r) for r in target], stamps))
+            else:
+                self.publish_target(i, ns, target)
+        if path is not None:
+            self.publish_decision(msg.header, plan.candidates, plan.chosen, ns)
 
     def publish_target(self, robot_id: int, ns: int, target) -> None:
         self.pub_target[robot_id].publish(convert.path_from_poses(ns, [target]))

@@ -251,6 +251,9 @@ class ProbabilityParams:
       shoot_width_ref = 0.15   rad; open width at which the angle factor is 1-1/e
       shoot_dist_free = 0.5    m; no distance penalty closer than this to the goal
       shoot_dist_scale = 1.5   m; e-folding length of the distance penalty
+      shoot_blocked = 0.0      the angle factor of a fully blocked goal: a pushed
+                               ball that meets a blocker is deflected, not
+                               stopped, and scrambles near the goal score too
     Passing (see `pr_pass`):
       pass_max = 0.95          best possible Pr_pass
       pass_block = 0.95        probability an opponent right on the pass line
@@ -259,6 +262,9 @@ class ProbabilityParams:
       pass_dist_free = 0.5     m; no length penalty for passes shorter than this
       pass_dist_scale = 2.0    m; e-folding length of the length penalty
       pass_time_scale = 3.0    s; e-folding time of the receiver-time penalty
+      pass_back_scale = 0.0    m; e-folding length of the penalty on a pass whose
+                               receiver is farther from the attacked goal than
+                               the ball (0 = no penalty)
     Both:
       opponent_radius = ROBOT_RADIUS  m; opponent disc radius (the ball's
                                radius is added where the ball must pass by)
@@ -268,12 +274,14 @@ class ProbabilityParams:
     shoot_width_ref: float = 0.15
     shoot_dist_free: float = 0.5
     shoot_dist_scale: float = 1.5
+    shoot_blocked: float = 0.0
     pass_max: float = 0.95
     pass_block: float = 0.95
     pass_lane_width: float = 0.15
     pass_dist_free: float = 0.5
     pass_dist_scale: float = 2.0
     pass_time_scale: float = 3.0
+    pass_back_scale: float = 0.0
     opponent_radius: float = ROBOT_RADIUS
 
     def __post_init__(self) -> None:
@@ -281,14 +289,14 @@ class ProbabilityParams:
             v = getattr(self, f.name)
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
                 raise ValueError(f"ProbabilityParams.{f.name} must be a finite number, got {v!r}")
-        for name in ("shoot_max", "pass_max", "pass_block"):
+        for name in ("shoot_max", "shoot_blocked", "pass_max", "pass_block"):
             if not 0.0 <= getattr(self, name) <= 1.0:
                 raise ValueError(f"ProbabilityParams.{name} must be in [0, 1], got {getattr(self, name)!r}")
         for name in ("shoot_width_ref", "shoot_dist_scale", "pass_lane_width",
                      "pass_dist_scale", "pass_time_scale"):
             if getattr(self, name) <= 0.0:
                 raise ValueError(f"ProbabilityParams.{name} must be > 0, got {getattr(self, name)!r}")
-        for name in ("shoot_dist_free", "pass_dist_free", "opponent_radius"):
+        for name in ("shoot_dist_free", "pass_dist_free", "pass_back_scale", "opponent_radius"):
             if getattr(self, name) < 0.0:
                 raise ValueError(f"ProbabilityParams.{name} must be >= 0, got {getattr(self, name)!r}")
 
@@ -317,12 +325,13 @@ class ProbabilityParams:
 
 
 def _pr_shoot_from_aim(aim: ShotAim, ball, goal: Goal, params: ProbabilityParams) -> float:
-    if aim.blocked or not aim.width > 0.0:
-        return 0.0
     bx, by = _xy(ball)
+    if _goal_outward_sign(goal) * (bx - goal.x) >= 0.0:
+        return 0.0                                   # on or behind the goal line
     cx, cy = goal.centre
     dist = math.hypot(cx - bx, cy - by)
-    p_angle = 1.0 - math.exp(-aim.width / params.shoot_width_ref)
+    p_angle = 1.0 - math.exp(-aim.width / params.shoot_width_ref) if aim.width > 0.0 else 0.0
+    p_angle = params.shoot_blocked + (1.0 - params.shoot_blocked) * p_angle
     p_dist = math.exp(-max(0.0, dist - params.shoot_dist_free) / params.shoot_dist_scale)
     return min(1.0, max(0.0, params.shoot_max * p_angle * p_dist))
 
@@ -332,18 +341,21 @@ def pr_shoot(ball, goal: Goal, opponents, params: ProbabilityParams = Probabilit
 
         w = shoot_direction(ball, goal, opponents, params.opponent_radius).width
         D = |goal centre - ball|
-        Pr_shoot = shoot_max * (1 - exp(-w / shoot_width_ref))
+        a = 1 - exp(-w / shoot_width_ref)
+        Pr_shoot = shoot_max * (shoot_blocked + (1 - shoot_blocked) a)
                              * exp(-max(0, D - shoot_dist_free) / shoot_dist_scale)
 
-    In [0, shoot_max]; strictly increasing in the open width w; 0 for a fully
-    blocked goal or a ball not in front of the goal line; non-increasing in D.
+    In [0, shoot_max]; strictly increasing in the open width w; for a fully
+    blocked goal shoot_max * shoot_blocked * the distance factor (0 with the
+    default shoot_blocked = 0); 0 for a ball not in front of the goal line;
+    non-increasing in D.
     """
     aim = shoot_direction(ball, goal, opponents, robot_radius=params.opponent_radius)
     return _pr_shoot_from_aim(aim, ball, goal, params)
 
 
 def pr_pass(ball, receiver, opponents, receiver_time: float,
-            params: ProbabilityParams = ProbabilityParams()) -> float:
+            params: ProbabilityParams = ProbabilityParams(), goal: Optional[Goal] = None) -> float:
     """Heuristic probability that a pass from `ball` to `receiver` arrives (paper 4.2).
 
     For every opponent whose centre projects strictly between the ball and
@@ -354,7 +366,13 @@ def pr_pass(ball, receiver, opponents, receiver_time: float,
         p_clear = prod_i (1 - pass_block * exp(-(gap_i / pass_lane_width)^2))
         p_len   = exp(-max(0, L - pass_dist_free) / pass_dist_scale),  L = |receiver - ball|
         p_recv  = exp(-max(0, receiver_time) / pass_time_scale)
-        Pr_pass = pass_max * p_clear * p_len * p_recv
+        p_back  = exp(-max(0, |goal - receiver| - |goal - ball|) / pass_back_scale)
+        Pr_pass = pass_max * p_clear * p_len * p_recv * p_back
+
+    p_back (1 without `goal` or with pass_back_scale = 0) is not about the
+    ball arriving: a pass back, away from the goal being attacked, makes the
+    attacker circle the ball and hands the opponents a ball nearer our goal;
+    pushed rather than kicked, such a pass rarely pays.
 
     `receiver_time` is the receiver's estimated time (s) to get to the ball's
     arrival point; a NaN or infinite time gives 0 (the receiver cannot get
@@ -381,7 +399,12 @@ def pr_pass(ball, receiver, opponents, receiver_time: float,
             p_clear *= 1.0 - params.pass_block * math.exp(-(gap / params.pass_lane_width) ** 2)
     p_len = math.exp(-max(0.0, length - params.pass_dist_free) / params.pass_dist_scale)
     p_recv = math.exp(-max(0.0, t) / params.pass_time_scale)
-    return min(1.0, max(0.0, params.pass_max * p_clear * p_len * p_recv))
+    p_back = 1.0
+    if goal is not None and params.pass_back_scale > 0.0:
+        gx, gy = goal.centre
+        back = math.hypot(gx - rx, gy - ry) - math.hypot(gx - bx, gy - by)
+        p_back = math.exp(-max(0.0, back) / params.pass_back_scale)
+    return min(1.0, max(0.0, params.pass_max * p_clear * p_len * p_recv * p_back))
 
 
 # ---------------------------------------------------------------------------
@@ -526,7 +549,7 @@ def enumerate_candidates(attackers: Mapping[int, Sequence[float]], ball, goal: G
             q = _lead_point(pos[b], lead, None, goal)  # where the pass is aimed
             t_recv = timed(b, q, shot_from[b].theta_star)
             out.append(Candidate(attacker=a, action="pass", receiver=b,
-                                 pr_pass=pr_pass(ball_xy, pos[b], opp, t_recv, params),
+                                 pr_pass=pr_pass(ball_xy, pos[b], opp, t_recv, params, goal),
                                  pr_shoot=pr_from[b], t_hat=timed(a, ball_xy, th), theta_star=th))
     return out
 
@@ -536,7 +559,8 @@ def enumerate_candidates(attackers: Mapping[int, Sequence[float]], ball, goal: G
 # ---------------------------------------------------------------------------
 
 def select_with_hysteresis(candidates: Sequence[Candidate], previous_key: Optional[ActionKey],
-                           margin: float = 0.10) -> tuple[Optional[int], Optional[ActionKey], bool]:
+                           margin: float = 0.10, attacker_margin: float = 0.0
+                           ) -> tuple[Optional[int], Optional[ActionKey], bool]:
     """Select as in paper 4.2, but keep the previous choice unless clearly beaten.
 
     Not in the paper (which re-decides every frame): the previous choice
@@ -544,26 +568,38 @@ def select_with_hysteresis(candidates: Sequence[Candidate], previous_key: Option
     candidates and the best value does not exceed its value by the relative
     `margin`, i.e. it is replaced only if best > (1 + margin) * current.
     A choice no longer among the candidates is replaced by the best one.
+    attacker_margin: a choice with another attacker must also beat every
+    choice of the current attacker by this relative margin (the active
+    robot is not handed over for a small gain: each hand-over costs the new
+    robot its approach); the current attacker may change its action freely
+    within `margin`. 0 = no such rule.
     Returns (index, key, switched); switched is True only when a previous key
     existed and the returned key differs (the first choice is not a switch).
     An empty list gives (None, None, False): nothing to select, the previous
     choice is dropped and that is not counted as a switch.
     """
-    margin = float(margin)
-    if not math.isfinite(margin) or margin < 0.0:
-        raise ValueError(f"margin must be finite and >= 0, got {margin!r}")
+    margin, attacker_margin = float(margin), float(attacker_margin)
+    for name, m in (("margin", margin), ("attacker_margin", attacker_margin)):
+        if not math.isfinite(m) or m < 0.0:
+            raise ValueError(f"{name} must be finite and >= 0, got {m!r}")
     best, best_value = select_action(candidates)
     if best is None:
         return None, None, False
-    best_key = candidates[best].key
     if previous_key is None:
-        return best, best_key, False
+        return best, candidates[best].key, False
     previous_key = tuple(previous_key)
+    values = action_values(candidates)
+    if attacker_margin > 0.0 and candidates[best].attacker != previous_key[0]:
+        own = [i for i, c in enumerate(candidates) if c.attacker == previous_key[0]]
+        if own:
+            mine = max(own, key=lambda i: (values[i], -i))
+            if best_value <= (1.0 + attacker_margin) * values[mine]:
+                best, best_value = mine, values[mine]
+    best_key = candidates[best].key
     current = next((i for i, c in enumerate(candidates) if c.key == previous_key), None)
     if current is None:
         return best, best_key, True
-    current_value = _value(candidates[current])
-    if best_value > (1.0 + margin) * current_value:
+    if best_value > (1.0 + margin) * values[current]:
         return best, best_key, best_key != previous_key
     return current, previous_key, False
 
@@ -576,16 +612,18 @@ class HysteresisSelector:
     selector.key, selector.switches
     """
 
-    def __init__(self, margin: float = 0.10) -> None:
-        self.margin = float(margin)
-        if not math.isfinite(self.margin) or self.margin < 0.0:
-            raise ValueError(f"margin must be finite and >= 0, got {margin!r}")
+    def __init__(self, margin: float = 0.10, attacker_margin: float = 0.0) -> None:
+        self.margin, self.attacker_margin = float(margin), float(attacker_margin)
+        for name, m in (("margin", self.margin), ("attacker_margin", self.attacker_margin)):
+            if not math.isfinite(m) or m < 0.0:
+                raise ValueError(f"{name} must be finite and >= 0, got {m!r}")
         self.key: Optional[ActionKey] = None
         self.switches = 0
 
     def select(self, candidates: Sequence[Candidate]) -> Optional[int]:
         """Choose for this cycle; returns the index into `candidates` (or None)."""
-        index, self.key, switched = select_with_hysteresis(candidates, self.key, self.margin)
+        index, self.key, switched = select_with_hysteresis(candidates, self.key, self.margin,
+                                                           self.attacker_margin)
         if switched:
             self.switches += 1
         return index

@@ -1,0 +1,202 @@
+"""Quick matches without ROS: the team's pure core against the scripted opponent, for tuning.
+
+    python bench/quick_match.py [--minutes 10] [--seeds 1,2] [--selectors paper,always_shoot,pass_nearest]
+                                [--team k=v ...] [--opponent mix]
+
+The same pybullet world, referee, scripted opponent and pure functions as the
+graph (team_plan.plan_frame, motion.control_step, ball_filter.predict_trajectory),
+but with the true poses and ball instead of vision and the ball filter, in one
+process: about 10x faster than bench/match.py. The commands of a frame act 4
+physics steps (17 ms) later and, as through the 20 Hz radio, only 2 frames in 3
+send new ones. Its figures are for choosing team-play changes quickly; the
+results the README reports are bench/match.py's, the whole graph.
+"""
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import math
+import time
+
+import numpy as np
+
+from common import parse_value, progress, pyplot, table  # noqa: I001
+
+from cmsoccer_control.ball_filter import predict_trajectory
+from cmsoccer_control.motion import ControlParams, control_step, lead_obstacles
+from cmsoccer_control.team_plan import DT, TeamParams, plan_frame
+from cmsoccer_control.team_play import HysteresisSelector, ProbabilityParams
+from cmsoccer_control.weights import load_weights
+from cmsoccer_msgs_py.field import HALF_LENGTH, HALF_WIDTH, ROBOTS_PER_TEAM, other_team
+from cmsoccer_msgs_py.paths import config_file
+from cmsoccer_sim import match_stats, opponents, referee
+from cmsoccer_sim.world import World, WorldParams
+
+APPLY_STEP = 4      # physics steps (of 8 per frame) before a frame's commands act
+OBSTACLE_LEAD = 0.5
+
+
+def play(selector: str, seconds: float, seed: int, team_kw: dict, opponent: str = "mix",
+         opponent_speed: float = 0.6, ctrl_kw: dict | None = None, prob_kw: dict | None = None) -> dict:
+    rng = np.random.default_rng(seed)
+    world = World(WorldParams())
+    ours, theirs = "yellow", other_team("yellow")
+    weights = load_weights(config_file("motion_weights.yaml"))
+    ctrl = ControlParams(weights=weights, field=(HALF_LENGTH, HALF_WIDTH), **(ctrl_kw or {}))
+    team_kw = dict(team_kw)
+    paper = HysteresisSelector(float(team_kw.pop("hysteresis", 0.10)), float(team_kw.pop("attacker_margin", 0.0)))
+    tp = TeamParams(team=ours, selector=selector, **team_kw)
+    prob = ProbabilityParams.from_dict(prob_kw)
+    ref = referee.Referee(referee.RefereeParams())
+    steps = max(1, round(DT / world.params.physics_dt))
+
+    def kickoff():
+        for team in (ours, theirs):
+            for i in range(ROBOTS_PER_TEAM):
+                world.place_robot(team, i, *referee.kickoff_pose(team, i))
+        # a seeded nudge so that seeds differ (the graph's seeds differ through noise and timing)
+        world.place_ball(float(rng.uniform(-0.02, 0.02)), float(rng.uniform(-0.02, 0.02)))
+
+    kickoff()
+    home = {i: referee.kickoff_pose(theirs, i) for i in range(ROBOTS_PER_TEAM)}
+    n_frames = int(round(seconds / DT))
+    t_log, ball_log = np.zeros(n_frames), np.zeros((n_frames, 2))
+    robots_log = {ours: np.zeros((n_frames, ROBOTS_PER_TEAM, 2)), theirs: np.zeros((n_frames, ROBOTS_PER_TEAM, 2))}
+    pending: dict = {}
+    goals: list = []
+    roles_log: list = []
+    actions: dict = {}
+    roles_now = "-" * ROBOTS_PER_TEAM
+    t_wall = time.monotonic()
+    for k in range(n_frames):
+        t = k * DT
+        poses = {i: world.robot_pose(ours, i) for i in range(ROBOTS_PER_TEAM)}
+        opp = {i: world.robot_pose(theirs, i) for i in range(ROBOTS_PER_TEAM)}
+        bx, by, bvx, bvy = world.ball_state()
+        t_log[k], ball_log[k] = t, (bx, by)
+        roles_log.append(roles_now)
+        for i in range(ROBOTS_PER_TEAM):
+            robots_log[ours][k, i], robots_log[theirs][k, i] = poses[i][:2], opp[i][:2]
+        running = ref.phase == referee.RUNNING
+        opp_xy = np.array([q[:2] for q in opp.values()])
+        if running and k % 3 != 2:  # the radio's 20 Hz: two frames in three send
+            path = np.vstack([[bx, by], predict_trajectory(bx, by, bvx, bvy, tp.horizon, DT)])
+            plan = plan_frame(poses, path, opp_xy, weights, prob, tp, paper)
+            roles_now = "".join(plan.roles.get(i, "-")[0] for i in range(ROBOTS_PER_TEAM))
+            if plan.chosen is not None:
+                c = plan.candidates[plan.chosen]
+                kind = c.action if math.cos(c.theta_star) >= 0 else c.action + " back"
+                actions[kind] = actions.get(kind, 0) + 1
+            pending = {}
+            for i, target in plan.targets.items():
+                others = [(world.robot_pose(*key)[:2], world.robot_velocity(*key)[:2])
+                          for key in world.robots if key != (ours, i)]
+                pts = np.array([o[0] for o in others])
+                vel = np.array([o[1] for o in others])
+                obstacles = lead_obstacles(poses[i], pts, vel, ctrl.v_max, OBSTACLE_LEAD)
+                out = control_step(poses[i], target, obstacles, ctrl)
+                pending[i] = (out.v_l, out.v_r)
+        cmds = opponents.policy_commands(opponent, theirs, opp, (bx, by), opponent_speed, ctrl.wheel_base, home)
+        for i, (vl, vr) in cmds.items():
+            world.set_wheels(theirs, i, vl if running else 0.0, vr if running else 0.0)
+        if not running:
+            for i in range(ROBOTS_PER_TEAM):
+                world.set_wheels(ours, i, 0.0, 0.0)
+        for s in range(steps):
+            if s == APPLY_STEP and running:
+                for i, (vl, vr) in pending.items():
+                    world.set_wheels(ours, i, vl, vr)
+            world.step()
+        bx, by, bvx, bvy = world.ball_state()
+        for action in ref.update(t + DT, bx, by, math.hypot(bvx, bvy)):
+            if action == "goal":
+                goals.append((k, ref.last_scorer))
+            if action == "kickoff":
+                kickoff()
+                pending = {}
+            elif action == "unstick":
+                robots = [world.robot_pose(*key)[:2] for key in world.robots]
+                world.place_ball(*referee.free_point((bx, by), robots))
+        if k % 1800 == 0 and k:
+            progress(f"{selector} seed {seed}: {t / 60:.0f} min, yellow {ref.score['yellow']} - "
+                     f"blue {ref.score['blue']} ({time.monotonic() - t_wall:.0f} s wall)")
+    world.close()
+    st = match_stats.match_stats(t_log, ball_log, robots_log)
+    return dict(selector=selector, seed=seed, score=dict(ref.score), stats=st, duration=seconds,
+                wall=time.monotonic() - t_wall, goals=goals, log=(t_log, ball_log, robots_log), roles=roles_log,
+                actions=actions)
+
+
+def plot_goals(r: dict, path, before: float = 4.0, most: int = 6) -> None:
+    """The last `before` seconds before each goal (up to `most`): ball and every robot's track."""
+    t_log, ball_log, robots_log = r["log"]
+    goals = r["goals"][:most]
+    if not goals:
+        return
+    plt = pyplot()
+    cols = min(3, len(goals))
+    rows = (len(goals) + cols - 1) // cols
+    fig, axs = plt.subplots(rows, cols, figsize=(5 * cols, 3 * rows), squeeze=False)
+    n = int(before / DT)
+    for ax, (k, scorer) in zip(axs.flat, goals):
+        a = max(0, k - n)
+        ax.plot(ball_log[a:k + 1, 0], ball_log[a:k + 1, 1], "k-", lw=2)
+        for team, col in (("yellow", "goldenrod"), ("blue", "royalblue")):
+            for i in range(ROBOTS_PER_TEAM):
+                xy = robots_log[team][a:k + 1, i]
+                ax.plot(xy[:, 0], xy[:, 1], "-", color=col, lw=1)
+                ax.plot(*xy[-1], "o", color=col, ms=7)
+                ax.annotate(str(i), xy[-1], fontsize=7)
+        ax.set_xlim(-HALF_LENGTH, HALF_LENGTH)
+        ax.set_ylim(-HALF_WIDTH, HALF_WIDTH)
+        ax.set_aspect("equal")
+        ax.set_title(f"t={t_log[k]:.1f} s, goal for {scorer}", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=80)
+    progress(f"wrote {path}")
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--minutes", type=float, default=10.0)
+    ap.add_argument("--seeds", default="1")
+    ap.add_argument("--selectors", default="paper,always_shoot,pass_nearest")
+    ap.add_argument("--opponent", default="mix")
+    ap.add_argument("--plot-goals", default="", help="PNG path: the seconds before the first goals")
+    ap.add_argument("--team", nargs="*", default=[], help="TeamParams overrides k=v")
+    ap.add_argument("--prob", nargs="*", default=[], help="ProbabilityParams overrides k=v")
+    ap.add_argument("--ctrl", nargs="*", default=[], help="ControlParams overrides k=v")
+    a = ap.parse_args()
+    team_kw = {k: parse_value(v) for k, v in (kv.split("=", 1) for kv in a.team)}
+    ctrl_kw = {k: parse_value(v) for k, v in (kv.split("=", 1) for kv in a.ctrl)}
+    prob_kw = {k: parse_value(v) for k, v in (kv.split("=", 1) for kv in a.prob)}
+    known = {f.name for f in dataclasses.fields(TeamParams)} - {"team", "selector"} | {"attacker_margin", "hysteresis"}
+    if set(team_kw) - known:
+        raise SystemExit(f"unknown --team keys {sorted(set(team_kw) - known)}; known {sorted(known)}")
+    rows, totals = [], []
+    for sel in a.selectors.split(","):
+        gf_sum = ga_sum = 0
+        for seed in map(int, a.seeds.split(",")):
+            r = play(sel, a.minutes * 60, seed, team_kw, a.opponent, ctrl_kw=ctrl_kw, prob_kw=prob_kw)
+            st = r["stats"]
+            if a.plot_goals:
+                plot_goals(r, a.plot_goals.replace(".png", f"_{sel}_{seed}.png"))
+            gf, ga = r["score"]["yellow"], r["score"]["blue"]
+            gf_sum, ga_sum = gf_sum + gf, ga_sum + ga
+            n_act = max(1, sum(r["actions"].values()))
+            mix = ", ".join(f"{k} {v / n_act:.0%}" for k, v in sorted(r["actions"].items()))
+            progress(f"{sel} seed {seed}: {gf}-{ga} in {r['wall']:.0f} s wall; chosen: {mix}")
+            rows.append([sel, seed, gf, ga, f"{(gf - ga) * 600 / r['duration']:+.1f}", st.passes["yellow"],
+                         st.passes_completed["yellow"], st.shots["yellow"], st.shots["blue"],
+                         f"{st.possession['yellow']:.0%}", f"{st.possession['blue']:.0%}", f"{r['wall']:.0f}"])
+        n = len(a.seeds.split(","))
+        totals.append([sel, n, gf_sum, ga_sum, f"{(gf_sum - ga_sum) * 600 / (n * a.minutes * 60):+.2f}"])
+    print(f"\n{a.minutes:g} sim minutes, quick (no ROS, true state), opponent {a.opponent!r}\n")
+    print(table(["selector", "seed", "for", "against", "diff/10min", "passes", "completed", "shots",
+                 "shots against", "poss.", "opp. poss.", "wall s"], rows))
+    print()
+    print(table(["selector", "matches", "goals for", "against", "diff / 10 min"], totals))
+
+
+if __name__ == "__main__":
+    main()

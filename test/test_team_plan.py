@@ -1,0 +1,117 @@
+"""The pure per-frame team planner (team_plan) and the roles it hands out (roles). numpy only."""
+import math
+
+import numpy as np
+import pytest
+
+from cmsoccer_control import roles, team_plan
+from cmsoccer_control.motion import TimeWeights
+from cmsoccer_control.team_play import (Candidate, HysteresisSelector, ProbabilityParams, pr_pass,
+                                        select_with_hysteresis)
+from cmsoccer_msgs_py.field import GOAL_WIDTH, HALF_LENGTH, goal_attacked_by
+
+W = TimeWeights(w_d=1.15, w_alpha=0.36, w_gamma=0.62)
+POSES = {0: (-1.25, 0.0, math.pi / 2), 1: (-0.6, 0.3, 0.0), 2: (-0.6, -0.3, 0.0), 3: (-0.2, 0.2, 0.0),
+         4: (-0.2, -0.2, 0.0)}
+
+
+def still_path(x, y, n=61):
+    return np.tile([x, y], (n, 1)).astype(float)
+
+
+def plan(path, params=team_plan.TeamParams(), opponents=np.zeros((0, 2)), poses=POSES, sel=None):
+    return team_plan.plan_frame(poses, path, opponents, W, ProbabilityParams(), params,
+                                sel or HysteresisSelector())
+
+
+def test_every_robot_gets_one_target_and_the_active_one_the_ball_path():
+    p = plan(still_path(0.0, 0.0))
+    assert set(p.targets) == set(POSES) and set(p.roles) == set(POSES)
+    assert len(p.candidates) == 16                       # n^2 for the four attackers
+    c = p.candidates[p.chosen]
+    f = p.targets[c.attacker]
+    assert isinstance(f, np.ndarray) and f.shape == (61, 3)
+    assert np.allclose(f[:, 2], c.theta_star) and p.roles[c.attacker] == roles.ACTIVE
+    assert p.roles[0] == roles.GOALIE
+    for i, t in p.targets.items():                       # the others take up positions
+        if i != c.attacker:
+            assert not isinstance(t, np.ndarray) and len(t) == 3
+
+
+def test_roles_go_to_the_nearest_robots():
+    # the ball deep in our half: the defender's place is near robot 2, not robot 1 (lower id)
+    poses = dict(POSES)
+    poses[4] = (0.5, 0.0, 0.0)                           # far: it will not be the defender
+    p = plan(still_path(-0.55, -0.5), team_plan.TeamParams(selector="always_shoot"), poses=poses)
+    d = [i for i, r in p.roles.items() if r == roles.DEFENDER]
+    assert len(d) == 1
+    spot = roles.defender_target((-0.55, -0.5), "yellow")
+    others = [i for i, r in p.roles.items() if r in (roles.DEFENDER, roles.SUPPORT)]
+    assert min(others, key=lambda i: math.dist(poses[i][:2], spot[:2])) == d[0]
+
+
+def test_presser_also_goes_for_the_ball():
+    p = plan(still_path(0.3, 0.0), team_plan.TeamParams(pressers=1))
+    moving = [i for i, t in p.targets.items() if isinstance(t, np.ndarray)]
+    assert len(moving) == 2
+    assert sorted(p.roles[i] for i in moving) == [roles.ACTIVE, roles.PRESSER]
+
+
+def test_clearing_direction_points_away_from_our_goal_near_it_only():
+    assert team_plan.clearing_direction((0.0, 0.0), "yellow", 0.5) is None
+    assert team_plan.clearing_direction((-1.0, 0.0), "yellow", 0.0) is None
+    th = team_plan.clearing_direction((-HALF_LENGTH + 0.1, -0.3), "yellow", 0.5)
+    assert th == pytest.approx(math.atan2(-0.3, 0.1))
+    assert team_plan.clearing_direction((HALF_LENGTH - 0.3, 0.0), "blue", 0.5) == pytest.approx(math.pi)
+    # the active robot's theta* in our corner is the clearing direction, not the shot at +x
+    p = plan(still_path(-HALF_LENGTH + 0.15, -0.35), team_plan.TeamParams(clear_radius=0.5))
+    f = p.targets[p.candidates[p.chosen].attacker]
+    assert f[0, 2] == pytest.approx(math.atan2(-0.35, 0.15))
+
+
+def test_formation_without_a_ball():
+    p = team_plan.formation(POSES, "yellow", 0)
+    assert set(p.targets) == set(POSES) and p.candidates == [] and p.chosen is None
+
+
+def test_goalie_follows_the_predicted_crossing():
+    x_line = -HALF_LENGTH + 0.08
+    path = np.column_stack([np.linspace(-0.5, -1.5, 30), np.linspace(0.0, 0.2, 30)])
+    g = roles.goalie_target((-0.5, 0.0), "yellow", path)
+    k = int(np.flatnonzero(path[:, 0] <= x_line)[0])
+    assert g[0] == pytest.approx(x_line) and g[1] == pytest.approx(path[k, 1])
+    assert roles.goalie_target((-0.5, 0.0), "yellow")[1] == 0.0          # no path: the ball's y
+    far = np.column_stack([np.linspace(-0.5, -1.5, 30), np.linspace(0.0, 2.0, 30)])
+    assert roles.goalie_target((-0.5, 0.0), "yellow", far)[1] < GOAL_WIDTH / 2   # clamped to the mouth
+
+
+def test_mark_target_screens_the_opponent_from_the_ball():
+    x, y, th = roles.mark_target((0.5, 0.0), (0.0, 0.0))
+    assert 0.0 < x < 0.5 and y == pytest.approx(0.0) and th == pytest.approx(0.0)
+    assert 0.5 - x == pytest.approx(roles.ROBOT_RADIUS * 2 + 0.02)
+    x, _, _ = roles.mark_target((0.12, 0.0), (0.0, 0.0))                 # opponent at the ball
+    assert x >= 0.0 and x <= 0.12                                        # never past the ball
+
+
+def test_pass_back_penalty():
+    goal = goal_attacked_by("yellow")
+    prm = ProbabilityParams(pass_back_scale=0.3)
+    ahead = pr_pass((0.0, 0.0), (0.5, 0.3), [], 1.0, prm, goal)
+    behind = pr_pass((0.0, 0.0), (-0.5, 0.3), [], 1.0, prm, goal)
+    assert behind == pytest.approx(pr_pass((0.0, 0.0), (-0.5, 0.3), [], 1.0, prm) * math.exp(
+        -(math.dist(goal.centre, (-0.5, 0.3)) - math.dist(goal.centre, (0.0, 0.0))) / 0.3))
+    assert ahead == pytest.approx(pr_pass((0.0, 0.0), (0.5, 0.3), [], 1.0, prm))   # no penalty forward
+    assert pr_pass((0.0, 0.0), (-0.5, 0.3), [], 1.0, ProbabilityParams(), goal) == pytest.approx(
+        pr_pass((0.0, 0.0), (-0.5, 0.3), [], 1.0))                       # scale 0: off
+
+
+def test_attacker_margin_keeps_the_active_robot():
+    def two(v1, v2):
+        return [Candidate(1, "shoot", None, None, v1, 1.0), Candidate(2, "shoot", None, None, v2, 1.0)]
+    key = (1, "shoot", None)
+    # 30 % better is not enough against a 50 % attacker margin, 60 % is
+    assert select_with_hysteresis(two(0.5, 0.65), key, 0.1, 0.5)[1] == key
+    assert select_with_hysteresis(two(0.5, 0.8), key, 0.1, 0.5)[1] == (2, "shoot", None)
+    assert select_with_hysteresis(two(0.5, 0.65), key, 0.1, 0.0)[1] == (2, "shoot", None)
+    with pytest.raises(ValueError):
+        HysteresisSelector(0.1, -1.0)
