@@ -32,12 +32,15 @@ PROB_DOCS = {
     "shoot_width_ref": ("open goal angle (rad) at which Pr_shoot reaches 63 % of shoot_max", 1e-3, 3.2),
     "shoot_dist_free": ("distance to goal (m) below which distance does not lower Pr_shoot", 0.0, 5.0),
     "shoot_dist_scale": ("decay length (m) of Pr_shoot with distance beyond shoot_dist_free", 1e-3, 50.0),
+    "shoot_blocked": ("Pr_shoot's angle factor for a fully blocked goal (a pushed ball is deflected)", 0.0, 1.0),
     "pass_max": ("Pr_pass of a short, clear, quickly received pass", 0.0, 1.0),
     "pass_block": ("how much an opponent on the pass line lowers Pr_pass", 0.0, 1.0),
     "pass_lane_width": ("width scale (m) of an opponent's influence beside the pass line", 1e-3, 5.0),
     "pass_dist_free": ("pass length (m) below which length does not lower Pr_pass", 0.0, 5.0),
     "pass_dist_scale": ("decay length (m) of Pr_pass with pass length", 1e-3, 50.0),
     "pass_time_scale": ("decay time (s) of Pr_pass with the receiver's time to its spot", 1e-3, 60.0),
+    "pass_back_scale": ("decay length (m) of Pr_pass with how much farther from their goal the receiver is "
+                        "than the ball (0 = no penalty)", 0.0, 50.0),
     "opponent_radius": ("radius of an opponent when it blocks a shot or pass, m", 0.0, 0.5),
 }
 PARAMS = [

@@ -27,6 +27,8 @@
     shoot_dist_free: 0.5
     # decay length (m) of Pr_shoot with distance beyond shoot_dist_free [0.001, 50.0]
     shoot_dist_scale: 1.5
+    # Pr_shoot's angle factor for a fully blocked goal (a pushed ball is deflected) [0.0, 1.0]
+    shoot_blocked: 0.0
     # Pr_pass of a short, clear, quickly received pass [0.0, 1.0]
     pass_max: 0.95
     # how much an opponent on the pass line lowers Pr_pass [0.0, 1.0]
@@ -39,5 +41,7 @@
     pass_dist_scale: 2.0
     # decay time (s) of Pr_pass with the receiver's time to its spot [0.001, 60.0]
     pass_time_scale: 3.0
+    # decay length (m) of Pr_pass with how much farther from their goal the receiver is than the ball (0 = no penalty) [0.0, 50.0]
+    pass_back_scale: 0.0
     # radius of an opponent when it blocks a shot or pass, m [0.0, 0.5]
     opponent_radius: 0.06
