@@ -33,7 +33,7 @@ from cmsoccer_sim import match_stats, opponents, referee
 from cmsoccer_sim.world import World, WorldParams
 
 APPLY_STEP = 4      # physics steps (of 8 per frame) before a frame's commands act
-OBSTACLE_LEAD = 0.5
+OBSTACLE_LEAD = 0.5  # s, the motion controller's default obstacle_lead (--ctrl obstacle_lead=...)
 
 
 def play(selector: str, seconds: float, seed: int, team_kw: dict, opponent: str = "mix",
@@ -42,9 +42,11 @@ def play(selector: str, seconds: float, seed: int, team_kw: dict, opponent: str 
     world = World(WorldParams())
     ours, theirs = "yellow", other_team("yellow")
     weights = load_weights(config_file("motion_weights.yaml"))
-    ctrl = ControlParams(weights=weights, field=(HALF_LENGTH, HALF_WIDTH), **(ctrl_kw or {}))
+    ctrl_kw = dict(ctrl_kw or {})
+    obstacle_lead = float(ctrl_kw.pop("obstacle_lead", OBSTACLE_LEAD))
+    ctrl = ControlParams(weights=weights, field=(HALF_LENGTH, HALF_WIDTH), **ctrl_kw)
     team_kw = dict(team_kw)
-    paper = HysteresisSelector(float(team_kw.pop("hysteresis", 0.10)), float(team_kw.pop("attacker_margin", 0.0)))
+    paper = HysteresisSelector(float(team_kw.pop("hysteresis", 0.10)))
     tp = TeamParams(team=ours, selector=selector, **team_kw)
     prob = ProbabilityParams.from_dict(prob_kw)
     ref = referee.Referee(referee.RefereeParams())
@@ -93,7 +95,7 @@ def play(selector: str, seconds: float, seed: int, team_kw: dict, opponent: str 
                           for key in world.robots if key != (ours, i)]
                 pts = np.array([o[0] for o in others])
                 vel = np.array([o[1] for o in others])
-                obstacles = lead_obstacles(poses[i], pts, vel, ctrl.v_max, OBSTACLE_LEAD)
+                obstacles = lead_obstacles(poses[i], pts, vel, ctrl.v_max, obstacle_lead)
                 out = control_step(poses[i], target, obstacles, ctrl)
                 pending[i] = (out.v_l, out.v_r)
         cmds = opponents.policy_commands(opponent, theirs, opp, (bx, by), opponent_speed, ctrl.wheel_base, home)
@@ -170,7 +172,7 @@ def main():
     team_kw = {k: parse_value(v) for k, v in (kv.split("=", 1) for kv in a.team)}
     ctrl_kw = {k: parse_value(v) for k, v in (kv.split("=", 1) for kv in a.ctrl)}
     prob_kw = {k: parse_value(v) for k, v in (kv.split("=", 1) for kv in a.prob)}
-    known = {f.name for f in dataclasses.fields(TeamParams)} - {"team", "selector"} | {"attacker_margin", "hysteresis"}
+    known = {f.name for f in dataclasses.fields(TeamParams)} - {"team", "selector"} | {"hysteresis"}
     if set(team_kw) - known:
         raise SystemExit(f"unknown --team keys {sorted(set(team_kw) - known)}; known {sorted(known)}")
     rows, totals = [], []

@@ -15,8 +15,8 @@ import numpy as np
 from cmsoccer_msgs_py.field import (GOAL_WIDTH, HALF_LENGTH, HALF_WIDTH, ROBOT_RADIUS, attack_sign,
                                     goal_attacked_by, goal_defended_by)
 
-GOALIE, ACTIVE, RECEIVER, DEFENDER, SUPPORT, MARKER, PRESSER = (
-    "goalie", "active", "receiver", "defender", "support", "marker", "presser")
+GOALIE, ACTIVE, RECEIVER, DEFENDER, SUPPORT, PRESSER = (
+    "goalie", "active", "receiver", "defender", "support", "presser")
 MARGIN = ROBOT_RADIUS + 0.03
 
 
@@ -66,21 +66,6 @@ def support_target(ball, team: str, k: int = 0) -> tuple[float, float, float]:
     x, y = _clamp(x, side * (0.35 + 0.2 * k))
     gx, gy = goal_attacked_by(team).centre
     return (x, y, math.atan2(gy - y, gx - x))
-
-
-def mark_target(opponent_xy, ball, gap: float = 2 * ROBOT_RADIUS + 0.02) -> tuple[float, float, float]:
-    """Between an opponent and the ball, `gap` from the opponent's centre (a screen: the
-    opponent's way to the ball is blocked), facing the opponent; never nearer the ball than
-    the ball's and a robot's radius plus 3 cm (the marker must not push the ball itself)."""
-    ox, oy = opponent_xy[0], opponent_xy[1]
-    dx, dy = ball[0] - ox, ball[1] - oy
-    d = math.hypot(dx, dy)
-    if d < 1e-9:
-        return (*_clamp(ox, oy), 0.0)
-    keep = ROBOT_RADIUS + 0.05
-    s = min(gap, max(0.0, d - keep)) / d
-    x, y = _clamp(ox + s * dx, oy + s * dy)
-    return (x, y, math.atan2(oy - y, ox - x))
 
 
 def receiver_target(receiver_xy, lead_point, team: str) -> tuple[float, float, float]:

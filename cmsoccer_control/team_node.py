@@ -53,6 +53,13 @@ PARAMS = [
     Param("weights_file", "", "T_hat weights YAML ('' = share/cmsoccer/config/motion_weights.yaml)"),
     Param("ball_timeout", 0.5, "s without /ball/state before the team falls back to formation", 0.05, 60.0),
     Param("horizon", 2.0, "horizon of the intercept search over the ball's prediction, s", 0.1, 10.0),
+    Param("pressers", 1, "robots besides the active one that also go for the ball (beyond the paper)", 0, 3),
+    Param("clear_radius", 0.5, "within this distance of our goal centre the ball is pushed straight away from "
+          "our goal, m (0 = off)", 0.0, 3.0),
+    Param("area_depth", 0.25, "depth of our defense area, m: a ball in it is the goalie's, field players keep "
+          "out (0 = off)", 0.0, 1.0),
+    Param("area_half_width", 0.45, "half width of our defense area, m", 0.0, 0.76),
+    Param("goalie_predict", True, "the goalie goes where the predicted ball path crosses its line"),
 ] + dataclass_params(ProbabilityParams(), PROB_DOCS)
 DESCRIPTION = "decision-theoretic action selection (Value = Pr / T_hat) and role targets for five robots"
 
@@ -65,8 +72,10 @@ class TeamNode(Node):
         self.prob = ProbabilityParams.from_dict({k: getattr(p, k) for k in PROB_DOCS})
         self.weights = load_weights(p.weights_file or config_file("motion_weights.yaml"))
         self.selector = HysteresisSelector(p.hysteresis)
-        self.team_params = team_plan.TeamParams(team=p.team, selector=p.selector, goalie_id=p.goalie_id,
-                                                pass_lead=p.pass_lead, horizon=p.horizon)
+        self.team_params = team_plan.TeamParams(
+            team=p.team, selector=p.selector, goalie_id=p.goalie_id, pass_lead=p.pass_lead, horizon=p.horizon,
+            pressers=p.pressers, clear_radius=p.clear_radius, area_depth=p.area_depth,
+            area_half_width=p.area_half_width, goalie_predict=p.goalie_predict)
         self.ball = None           # (ns, x, y, vx, vy)
         self.prediction = None     # (ns, (N, 2) positions at t = (k+1) DT)
         self.opponents = np.zeros((0, 2))

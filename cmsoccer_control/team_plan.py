@@ -48,14 +48,11 @@ class TeamParams:
     goalie_id: int = 0
     pass_lead: float = 0.05
     horizon: float = 2.0
-    markers: int = 0
-    pressers: int = 0
-    clear_radius: float = 0.0
-    defender_gap: float = 0.0
-    area_depth: float = 0.0
+    pressers: int = 1
+    clear_radius: float = 0.5
+    area_depth: float = 0.25
     area_half_width: float = 0.45
-    goalie_predict: bool = False
-    mark_range: float = 0.6
+    goalie_predict: bool = True
 
     def __post_init__(self) -> None:
         if self.selector not in SELECTORS:
@@ -106,22 +103,17 @@ def clearing_direction(ball, team: str, radius: float) -> Optional[float]:
 
 def _slots(n: int, ball, path, opponents, goal, params: TeamParams, clear: Optional[float] = None) -> list:
     """The n places for the robots without a role yet, as (role, target): pressers first (the ball's
-    path, pushed towards the goal), then markers, a defender, then supporters."""
+    path, pushed towards the goal), then a defender, then supporters."""
     slots = []
     if params.pressers > 0 and n and not (params.area_depth > 0.0 and roles.in_defense_area(
             ball, params.team, params.area_depth, params.area_half_width)):
         th = shoot_direction(ball, goal, opponents).theta_star if clear is None else clear
         for _ in range(min(params.pressers, n)):
             slots.append((roles.PRESSER, np.column_stack([path, np.full(len(path), th)])))
-    if params.markers > 0 and len(opponents):
-        d = np.hypot(opponents[:, 0] - ball[0], opponents[:, 1] - ball[1])
-        for j in np.argsort(d)[: params.markers]:
-            if d[j] <= params.mark_range and len(slots) < n:
-                slots.append((roles.MARKER, roles.mark_target(opponents[j], ball)))
     k = 0
     while len(slots) < n:
         if not any(r == roles.DEFENDER for r, _ in slots):
-            slots.append((roles.DEFENDER, roles.defender_target(ball, params.team, gap=params.defender_gap)))
+            slots.append((roles.DEFENDER, roles.defender_target(ball, params.team)))
         else:
             slots.append((roles.SUPPORT, roles.support_target(ball, params.team, k=k)))
             k += 1

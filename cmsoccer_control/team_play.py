@@ -251,7 +251,7 @@ class ProbabilityParams:
       shoot_width_ref = 0.15   rad; open width at which the angle factor is 1-1/e
       shoot_dist_free = 0.5    m; no distance penalty closer than this to the goal
       shoot_dist_scale = 1.5   m; e-folding length of the distance penalty
-      shoot_blocked = 0.0      the angle factor of a fully blocked goal: a pushed
+      shoot_blocked = 0.3      the angle factor of a fully blocked goal: a pushed
                                ball that meets a blocker is deflected, not
                                stopped, and scrambles near the goal score too
     Passing (see `pr_pass`):
@@ -262,7 +262,7 @@ class ProbabilityParams:
       pass_dist_free = 0.5     m; no length penalty for passes shorter than this
       pass_dist_scale = 2.0    m; e-folding length of the length penalty
       pass_time_scale = 3.0    s; e-folding time of the receiver-time penalty
-      pass_back_scale = 0.0    m; e-folding length of the penalty on a pass whose
+      pass_back_scale = 0.3    m; e-folding length of the penalty on a pass whose
                                receiver is farther from the attacked goal than
                                the ball (0 = no penalty)
     Both:
@@ -274,14 +274,14 @@ class ProbabilityParams:
     shoot_width_ref: float = 0.15
     shoot_dist_free: float = 0.5
     shoot_dist_scale: float = 1.5
-    shoot_blocked: float = 0.0
+    shoot_blocked: float = 0.3
     pass_max: float = 0.95
     pass_block: float = 0.95
     pass_lane_width: float = 0.15
     pass_dist_free: float = 0.5
     pass_dist_scale: float = 2.0
     pass_time_scale: float = 3.0
-    pass_back_scale: float = 0.0
+    pass_back_scale: float = 0.3
     opponent_radius: float = ROBOT_RADIUS
 
     def __post_init__(self) -> None:
@@ -559,8 +559,7 @@ def enumerate_candidates(attackers: Mapping[int, Sequence[float]], ball, goal: G
 # ---------------------------------------------------------------------------
 
 def select_with_hysteresis(candidates: Sequence[Candidate], previous_key: Optional[ActionKey],
-                           margin: float = 0.10, attacker_margin: float = 0.0
-                           ) -> tuple[Optional[int], Optional[ActionKey], bool]:
+                           margin: float = 0.10) -> tuple[Optional[int], Optional[ActionKey], bool]:
     """Select as in paper 4.2, but keep the previous choice unless clearly beaten.
 
     Not in the paper (which re-decides every frame): the previous choice
@@ -568,38 +567,26 @@ def select_with_hysteresis(candidates: Sequence[Candidate], previous_key: Option
     candidates and the best value does not exceed its value by the relative
     `margin`, i.e. it is replaced only if best > (1 + margin) * current.
     A choice no longer among the candidates is replaced by the best one.
-    attacker_margin: a choice with another attacker must also beat every
-    choice of the current attacker by this relative margin (the active
-    robot is not handed over for a small gain: each hand-over costs the new
-    robot its approach); the current attacker may change its action freely
-    within `margin`. 0 = no such rule.
     Returns (index, key, switched); switched is True only when a previous key
     existed and the returned key differs (the first choice is not a switch).
     An empty list gives (None, None, False): nothing to select, the previous
     choice is dropped and that is not counted as a switch.
     """
-    margin, attacker_margin = float(margin), float(attacker_margin)
-    for name, m in (("margin", margin), ("attacker_margin", attacker_margin)):
-        if not math.isfinite(m) or m < 0.0:
-            raise ValueError(f"{name} must be finite and >= 0, got {m!r}")
+    margin = float(margin)
+    if not math.isfinite(margin) or margin < 0.0:
+        raise ValueError(f"margin must be finite and >= 0, got {margin!r}")
     best, best_value = select_action(candidates)
     if best is None:
         return None, None, False
-    if previous_key is None:
-        return best, candidates[best].key, False
-    previous_key = tuple(previous_key)
-    values = action_values(candidates)
-    if attacker_margin > 0.0 and candidates[best].attacker != previous_key[0]:
-        own = [i for i, c in enumerate(candidates) if c.attacker == previous_key[0]]
-        if own:
-            mine = max(own, key=lambda i: (values[i], -i))
-            if best_value <= (1.0 + attacker_margin) * values[mine]:
-                best, best_value = mine, values[mine]
     best_key = candidates[best].key
+    if previous_key is None:
+        return best, best_key, False
+    previous_key = tuple(previous_key)
     current = next((i for i, c in enumerate(candidates) if c.key == previous_key), None)
     if current is None:
         return best, best_key, True
-    if best_value > (1.0 + margin) * values[current]:
+    current_value = _value(candidates[current])
+    if best_value > (1.0 + margin) * current_value:
         return best, best_key, best_key != previous_key
     return current, previous_key, False
 
@@ -612,18 +599,16 @@ class HysteresisSelector:
     selector.key, selector.switches
     """
 
-    def __init__(self, margin: float = 0.10, attacker_margin: float = 0.0) -> None:
-        self.margin, self.attacker_margin = float(margin), float(attacker_margin)
-        for name, m in (("margin", self.margin), ("attacker_margin", self.attacker_margin)):
-            if not math.isfinite(m) or m < 0.0:
-                raise ValueError(f"{name} must be finite and >= 0, got {m!r}")
+    def __init__(self, margin: float = 0.10) -> None:
+        self.margin = float(margin)
+        if not math.isfinite(self.margin) or self.margin < 0.0:
+            raise ValueError(f"margin must be finite and >= 0, got {margin!r}")
         self.key: Optional[ActionKey] = None
         self.switches = 0
 
     def select(self, candidates: Sequence[Candidate]) -> Optional[int]:
         """Choose for this cycle; returns the index into `candidates` (or None)."""
-        index, self.key, switched = select_with_hysteresis(candidates, self.key, self.margin,
-                                                           self.attacker_margin)
+        index, self.key, switched = select_with_hysteresis(candidates, self.key, self.margin)
         if switched:
             self.switches += 1
         return index

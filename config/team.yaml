@@ -19,6 +19,16 @@
     ball_timeout: 0.5
     # horizon of the intercept search over the ball's prediction, s [0.1, 10.0]
     horizon: 2.0
+    # robots besides the active one that also go for the ball (beyond the paper) [0, 3]
+    pressers: 1
+    # within this distance of our goal centre the ball is pushed straight away from our goal, m (0 = off) [0.0, 3.0]
+    clear_radius: 0.5
+    # depth of our defense area, m: a ball in it is the goalie's, field players keep out (0 = off) [0.0, 1.0]
+    area_depth: 0.25
+    # half width of our defense area, m [0.0, 0.76]
+    area_half_width: 0.45
+    # the goalie goes where the predicted ball path crosses its line
+    goalie_predict: true
     # Pr_shoot with a wide-open goal close by [0.0, 1.0]
     shoot_max: 0.95
     # open goal angle (rad) at which Pr_shoot reaches 63 % of shoot_max [0.001, 3.2]
@@ -28,7 +38,7 @@
     # decay length (m) of Pr_shoot with distance beyond shoot_dist_free [0.001, 50.0]
     shoot_dist_scale: 1.5
     # Pr_shoot's angle factor for a fully blocked goal (a pushed ball is deflected) [0.0, 1.0]
-    shoot_blocked: 0.0
+    shoot_blocked: 0.3
     # Pr_pass of a short, clear, quickly received pass [0.0, 1.0]
     pass_max: 0.95
     # how much an opponent on the pass line lowers Pr_pass [0.0, 1.0]
@@ -42,6 +52,6 @@
     # decay time (s) of Pr_pass with the receiver's time to its spot [0.001, 60.0]
     pass_time_scale: 3.0
     # decay length (m) of Pr_pass with how much farther from their goal the receiver is than the ball (0 = no penalty) [0.0, 50.0]
-    pass_back_scale: 0.0
+    pass_back_scale: 0.3
     # radius of an opponent when it blocks a shot or pass, m [0.0, 0.5]
     opponent_radius: 0.06

@@ -56,3 +56,13 @@ def test_decision_lists_n_squared_candidates_and_every_robot_gets_a_target(execu
     active = int(sel["active"])
     assert len(field.targets[active][-1].poses) > 1   # the active agent chases the ball as f(t)
     assert len(field.targets[0][-1].poses) == 1       # the goalie has a stationary target
+
+
+def test_node_defaults_are_the_pure_team_defaults():
+    """bench/quick_match.py plays team_plan.TeamParams(); the graph must play the same team."""
+    from cmsoccer_control import team_node, team_plan
+    defaults = {p.name: p.default for p in team_node.PARAMS}
+    tp = team_plan.TeamParams()
+    for f in ("selector", "goalie_id", "pass_lead", "horizon", "pressers", "clear_radius", "area_depth",
+              "area_half_width", "goalie_predict"):
+        assert defaults[f] == getattr(tp, f), f

@@ -6,8 +6,7 @@ import pytest
 
 from cmsoccer_control import roles, team_plan
 from cmsoccer_control.motion import TimeWeights
-from cmsoccer_control.team_play import (Candidate, HysteresisSelector, ProbabilityParams, pr_pass,
-                                        select_with_hysteresis)
+from cmsoccer_control.team_play import HysteresisSelector, ProbabilityParams, pr_pass
 from cmsoccer_msgs_py.field import GOAL_WIDTH, HALF_LENGTH, goal_attacked_by
 
 W = TimeWeights(w_d=1.15, w_alpha=0.36, w_gamma=0.62)
@@ -25,7 +24,7 @@ def plan(path, params=team_plan.TeamParams(), opponents=np.zeros((0, 2)), poses=
 
 
 def test_every_robot_gets_one_target_and_the_active_one_the_ball_path():
-    p = plan(still_path(0.0, 0.0))
+    p = plan(still_path(0.0, 0.0), team_plan.TeamParams(pressers=0))
     assert set(p.targets) == set(POSES) and set(p.roles) == set(POSES)
     assert len(p.candidates) == 16                       # n^2 for the four attackers
     c = p.candidates[p.chosen]
@@ -64,9 +63,21 @@ def test_clearing_direction_points_away_from_our_goal_near_it_only():
     assert th == pytest.approx(math.atan2(-0.3, 0.1))
     assert team_plan.clearing_direction((HALF_LENGTH - 0.3, 0.0), "blue", 0.5) == pytest.approx(math.pi)
     # the active robot's theta* in our corner is the clearing direction, not the shot at +x
-    p = plan(still_path(-HALF_LENGTH + 0.15, -0.35), team_plan.TeamParams(clear_radius=0.5))
+    p = plan(still_path(-HALF_LENGTH + 0.32, -0.3), team_plan.TeamParams(clear_radius=0.5))
     f = p.targets[p.candidates[p.chosen].attacker]
-    assert f[0, 2] == pytest.approx(math.atan2(-0.35, 0.15))
+    assert f[0, 2] == pytest.approx(math.atan2(-0.3, 0.32))
+
+
+def test_in_our_defense_area_the_goalie_clears_and_the_others_keep_out():
+    ball = (-HALF_LENGTH + 0.12, 0.1)
+    prm = team_plan.TeamParams(area_depth=0.25, area_half_width=0.45)
+    p = plan(still_path(*ball), prm)
+    g = p.targets[0]
+    assert isinstance(g, np.ndarray) and g[0, 2] == pytest.approx(math.atan2(0.1, 0.12))
+    for i in range(1, 5):
+        t = p.targets[i]
+        assert not isinstance(t, np.ndarray)               # nobody else goes for the ball
+        assert not roles.in_defense_area(t, "yellow", 0.25, 0.45)
 
 
 def test_formation_without_a_ball():
@@ -85,33 +96,14 @@ def test_goalie_follows_the_predicted_crossing():
     assert roles.goalie_target((-0.5, 0.0), "yellow", far)[1] < GOAL_WIDTH / 2   # clamped to the mouth
 
 
-def test_mark_target_screens_the_opponent_from_the_ball():
-    x, y, th = roles.mark_target((0.5, 0.0), (0.0, 0.0))
-    assert 0.0 < x < 0.5 and y == pytest.approx(0.0) and th == pytest.approx(0.0)
-    assert 0.5 - x == pytest.approx(roles.ROBOT_RADIUS * 2 + 0.02)
-    x, _, _ = roles.mark_target((0.12, 0.0), (0.0, 0.0))                 # opponent at the ball
-    assert x >= 0.0 and x <= 0.12                                        # never past the ball
-
-
 def test_pass_back_penalty():
     goal = goal_attacked_by("yellow")
     prm = ProbabilityParams(pass_back_scale=0.3)
+    off = ProbabilityParams(pass_back_scale=0.0)
     ahead = pr_pass((0.0, 0.0), (0.5, 0.3), [], 1.0, prm, goal)
     behind = pr_pass((0.0, 0.0), (-0.5, 0.3), [], 1.0, prm, goal)
     assert behind == pytest.approx(pr_pass((0.0, 0.0), (-0.5, 0.3), [], 1.0, prm) * math.exp(
         -(math.dist(goal.centre, (-0.5, 0.3)) - math.dist(goal.centre, (0.0, 0.0))) / 0.3))
     assert ahead == pytest.approx(pr_pass((0.0, 0.0), (0.5, 0.3), [], 1.0, prm))   # no penalty forward
-    assert pr_pass((0.0, 0.0), (-0.5, 0.3), [], 1.0, ProbabilityParams(), goal) == pytest.approx(
-        pr_pass((0.0, 0.0), (-0.5, 0.3), [], 1.0))                       # scale 0: off
-
-
-def test_attacker_margin_keeps_the_active_robot():
-    def two(v1, v2):
-        return [Candidate(1, "shoot", None, None, v1, 1.0), Candidate(2, "shoot", None, None, v2, 1.0)]
-    key = (1, "shoot", None)
-    # 30 % better is not enough against a 50 % attacker margin, 60 % is
-    assert select_with_hysteresis(two(0.5, 0.65), key, 0.1, 0.5)[1] == key
-    assert select_with_hysteresis(two(0.5, 0.8), key, 0.1, 0.5)[1] == (2, "shoot", None)
-    assert select_with_hysteresis(two(0.5, 0.65), key, 0.1, 0.0)[1] == (2, "shoot", None)
-    with pytest.raises(ValueError):
-        HysteresisSelector(0.1, -1.0)
+    assert pr_pass((0.0, 0.0), (-0.5, 0.3), [], 1.0, off, goal) == pytest.approx(
+        pr_pass((0.0, 0.0), (-0.5, 0.3), [], 1.0, off))                  # scale 0: off

@@ -152,7 +152,13 @@ def test_shoot_fully_blocked_wall():
     aim = shoot_direction(ball, YELLOW_GOAL, wall)
     assert aim.blocked and aim.width == 0.0
     assert aim.theta_star == pytest.approx(math.atan2(-0.1, HALF_LENGTH - 0.8), abs=1e-12)
-    assert pr_shoot(ball, YELLOW_GOAL, wall) == 0.0
+    assert pr_shoot(ball, YELLOW_GOAL, wall, ProbabilityParams(shoot_blocked=0.0)) == 0.0
+    # by default a blocked goal keeps shoot_blocked of the angle factor: below any open shot
+    blocked = pr_shoot(ball, YELLOW_GOAL, wall)
+    assert 0.0 < blocked < pr_shoot(ball, YELLOW_GOAL, [])
+    p = ProbabilityParams()
+    assert blocked == pytest.approx(p.shoot_max * p.shoot_blocked * math.exp(
+        -(math.dist(ball, YELLOW_GOAL.centre) - p.shoot_dist_free) / p.shoot_dist_scale))
 
 
 def test_shoot_ball_touching_opponent_in_front_is_blocked():
