@@ -16,7 +16,9 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import math
+import statistics
 import time
+from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 
@@ -158,13 +160,37 @@ def plot_goals(r: dict, path, before: float = 4.0, most: int = 6) -> None:
     progress(f"wrote {path}")
 
 
+def seed_list(text: str) -> list[int]:
+    """'1,2,5' or '1-16' (or a mix: '1-4,9')."""
+    out = []
+    for part in text.split(","):
+        lo, _, hi = part.partition("-")
+        out += list(range(int(lo), int(hi) + 1)) if hi else [int(lo)]
+    return out
+
+
+def _one(args) -> dict:
+    sel, seconds, seed, team_kw, opponent, ctrl_kw, prob_kw, plot = args
+    r = play(sel, seconds, seed, team_kw, opponent, ctrl_kw=ctrl_kw, prob_kw=prob_kw)
+    if plot:
+        plot_goals(r, plot.replace(".png", f"_{sel}_{seed}.png"))
+    del r["log"], r["roles"]  # big; the parent needs the figures only
+    n_act = max(1, sum(r["actions"].values()))
+    mix = ", ".join(f"{k} {v / n_act:.0%}" for k, v in sorted(r["actions"].items()))
+    progress(f"{sel} seed {seed}: {r['score']['yellow']}-{r['score']['blue']} in {r['wall']:.0f} s wall; "
+             f"chosen: {mix}")
+    return r
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--minutes", type=float, default=10.0)
-    ap.add_argument("--seeds", default="1")
+    ap.add_argument("--seeds", default="1", help="e.g. 1,2,3 or 1-16")
+    ap.add_argument("--jobs", type=int, default=1, help="matches played at once (processes)")
     ap.add_argument("--selectors", default="paper,always_shoot,pass_nearest")
     ap.add_argument("--opponent", default="mix")
     ap.add_argument("--plot-goals", default="", help="PNG path: the seconds before the first goals")
+    ap.add_argument("--png", default="", help="bar chart of the totals (e.g. docs/img/bench_quick_match.png)")
     ap.add_argument("--team", nargs="*", default=[], help="TeamParams overrides k=v")
     ap.add_argument("--prob", nargs="*", default=[], help="ProbabilityParams overrides k=v")
     ap.add_argument("--ctrl", nargs="*", default=[], help="ControlParams overrides k=v")
@@ -175,29 +201,46 @@ def main():
     known = {f.name for f in dataclasses.fields(TeamParams)} - {"team", "selector"} | {"hysteresis"}
     if set(team_kw) - known:
         raise SystemExit(f"unknown --team keys {sorted(set(team_kw) - known)}; known {sorted(known)}")
+    seeds, sels = seed_list(a.seeds), a.selectors.split(",")
+    jobs = [(sel, a.minutes * 60, seed, team_kw, a.opponent, ctrl_kw, prob_kw, a.plot_goals)
+            for sel in sels for seed in seeds]
+    if a.jobs > 1:
+        with ProcessPoolExecutor(a.jobs) as pool:
+            results = list(pool.map(_one, jobs))
+    else:
+        results = [_one(j) for j in jobs]
     rows, totals = [], []
-    for sel in a.selectors.split(","):
-        gf_sum = ga_sum = 0
-        for seed in map(int, a.seeds.split(",")):
-            r = play(sel, a.minutes * 60, seed, team_kw, a.opponent, ctrl_kw=ctrl_kw, prob_kw=prob_kw)
-            st = r["stats"]
-            if a.plot_goals:
-                plot_goals(r, a.plot_goals.replace(".png", f"_{sel}_{seed}.png"))
-            gf, ga = r["score"]["yellow"], r["score"]["blue"]
-            gf_sum, ga_sum = gf_sum + gf, ga_sum + ga
-            n_act = max(1, sum(r["actions"].values()))
-            mix = ", ".join(f"{k} {v / n_act:.0%}" for k, v in sorted(r["actions"].items()))
-            progress(f"{sel} seed {seed}: {gf}-{ga} in {r['wall']:.0f} s wall; chosen: {mix}")
-            rows.append([sel, seed, gf, ga, f"{(gf - ga) * 600 / r['duration']:+.1f}", st.passes["yellow"],
-                         st.passes_completed["yellow"], st.shots["yellow"], st.shots["blue"],
-                         f"{st.possession['yellow']:.0%}", f"{st.possession['blue']:.0%}", f"{r['wall']:.0f}"])
-        n = len(a.seeds.split(","))
-        totals.append([sel, n, gf_sum, ga_sum, f"{(gf_sum - ga_sum) * 600 / (n * a.minutes * 60):+.2f}"])
-    print(f"\n{a.minutes:g} sim minutes, quick (no ROS, true state), opponent {a.opponent!r}\n")
+    for r in results:
+        st, gf, ga = r["stats"], r["score"]["yellow"], r["score"]["blue"]
+        rows.append([r["selector"], r["seed"], gf, ga, f"{(gf - ga) * 600 / r['duration']:+.1f}",
+                     st.passes["yellow"], st.passes_completed["yellow"], st.shots["yellow"], st.shots["blue"],
+                     f"{st.possession['yellow']:.0%}", f"{st.possession['blue']:.0%}", f"{r['wall']:.0f}"])
+    for sel in sels:
+        mine = [r for r in results if r["selector"] == sel]
+        diffs = [(r["score"]["yellow"] - r["score"]["blue"]) * 600 / r["duration"] for r in mine]
+        se = statistics.stdev(diffs) / math.sqrt(len(diffs)) if len(diffs) > 1 else math.nan
+        totals.append(dict(selector=sel, n=len(mine), gf=sum(r["score"]["yellow"] for r in mine),
+                           ga=sum(r["score"]["blue"] for r in mine), mean=statistics.fmean(diffs), se=se))
+    print(f"\n{a.minutes:g} sim minutes per match, quick (no ROS, true state), opponent {a.opponent!r}\n")
     print(table(["selector", "seed", "for", "against", "diff/10min", "passes", "completed", "shots",
                  "shots against", "poss.", "opp. poss.", "wall s"], rows))
     print()
-    print(table(["selector", "matches", "goals for", "against", "diff / 10 min"], totals))
+    print(table(["selector", "matches", "goals for", "against", "diff / 10 min (mean +- s.e.)"],
+                [[t["selector"], t["n"], t["gf"], t["ga"], f"{t['mean']:+.2f} +- {t['se']:.2f}"] for t in totals]))
+    if a.png:
+        plt = pyplot()
+        fig, ax = plt.subplots(figsize=(6, 3.2))
+        x = range(len(totals))
+        ax.bar(x, [t["mean"] for t in totals], yerr=[t["se"] for t in totals], capsize=6, color="goldenrod")
+        ax.axhline(3.0, color="k", ls="--", lw=1, label="target +3")
+        ax.axhline(0.0, color="grey", lw=0.8)
+        ax.set_xticks(list(x), [t["selector"] for t in totals])
+        ax.set_ylabel("goal difference / 10 min")
+        ax.set_title(f"quick matches: {len(seeds)} x {a.minutes:g} min per selector vs '{a.opponent}'", fontsize=9)
+        ax.legend(fontsize=8)
+        fig.tight_layout()
+        fig.savefig(a.png, dpi=110)
+        progress(f"wrote {a.png}")
 
 
 if __name__ == "__main__":
