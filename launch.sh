@@ -24,7 +24,8 @@ written NUL-separated to <run folder>/<node>.cmd (to restart one by hand).
   --logs DIR      parent of the run folder (default runs/)
   --keep-going    a node that dies does not stop the others (fault injection);
                   still reported at the end, with a non-zero exit
-  --sched S       CPU scheduling of the nodes: rt (default) runs the camera-to-radio
+  --sched S       CPU scheduling of the nodes (default: rt in real time, none in lockstep):
+                  rt runs the camera-to-radio
                   path (vision_tracker, the motion_controllers, radio_bridge at
                   SCHED_FIFO 10, the sim at 5) ahead of every ordinary process and,
                   in real time, the nodes off it (ball_filter, team, bag_recorder)
@@ -36,7 +37,7 @@ written NUL-separated to <run folder>/<node>.cmd (to restart one by hand).
 USAGE
 }
 
-DURATION=60 SEED=1 CLOCK=realtime OPPONENT=mix RECORD=1 SELECTOR=paper BAGS="" LOGS="" KEEP_GOING=0 SCHED=rt PRESET=""
+DURATION=60 SEED=1 CLOCK=realtime OPPONENT=mix RECORD=1 SELECTOR=paper BAGS="" LOGS="" KEEP_GOING=0 SCHED="" PRESET=""
 while [ $# -gt 0 ]; do
   case "$1" in
     --duration) DURATION="$2"; shift 2 ;;
@@ -55,6 +56,10 @@ while [ $# -gt 0 ]; do
   esac
 done
 case "$CLOCK" in realtime|lockstep) ;; *) echo "launch.sh: --clock must be realtime or lockstep" >&2; exit 2 ;; esac
+# lockstep gains nothing from priorities (it waits for the radio's answer) and SCHED_FIFO can starve
+# the sim there: once (2026-12-15, a test suite running beside it) ball_filter and a controller spun at
+# 95 % CPU for 10 minutes and the sim never ran. So rt is the default in real time only.
+[ -z "$SCHED" ] && { [ "$CLOCK" = lockstep ] && SCHED=none || SCHED=rt; }
 case "$SCHED" in none|nice|rt) ;; *) echo "launch.sh: --sched must be none, nice or rt" >&2; exit 2 ;; esac
 case "$PRESET" in ""|ideal|realistic) ;; *) echo "launch.sh: --preset must be ideal or realistic" >&2; exit 2 ;; esac
 if [ "$SCHED" = rt ] && ! chrt -f 1 true 2>/dev/null; then
