@@ -90,21 +90,3 @@ def outside_defense_area(target, team: str, depth: float, half_width: float, mar
     s = attack_sign(team)
     gx = goal_defended_by(team).x
     return (gx + s * (depth + margin), target[1], target[2])
-
-
-def assign_roles(ids, active: int | None, receiver: int | None, goalie: int = 0) -> dict[int, str]:
-    """Role per robot id: the goalie keeps its id; active and receiver from the
-    selection; the rest, by ascending id, a defender first, then supporters."""
-    roles, rest = {}, []
-    for i in sorted(ids):
-        if i == goalie:
-            roles[i] = GOALIE
-        elif i == active:
-            roles[i] = ACTIVE
-        elif i == receiver:
-            roles[i] = RECEIVER
-        else:
-            rest.append(i)
-    for n, i in enumerate(rest):
-        roles[i] = DEFENDER if n == 0 else SUPPORT
-    return roles

@@ -13,7 +13,15 @@ leaves open, see `roles`):
    the two baselines;
 3. targets: the active agent gets the ball's predicted path as f(t) with
    theta* of the chosen shot or pass; the receiver, goalie, defender and
-   supporters get positions.
+   supporters get positions, handed out by least total distance.
+
+Beyond the paper (each a TeamParams field, 0/False = off; bench/quick_match.py
+measured each over 16 seeded matches, README "Team play"): `pressers` more
+robots go for the ball with theta* of the shot; within `clear_radius` of our
+goal theta* points straight away from our goal; a ball in our defense area
+(`area_depth` x 2 `area_half_width`) is the goalie's, the field players wait
+outside it; `goalie_predict` puts the goalie where the ball's path crosses
+its line.
 
 A target is either a stationary (x*, y*, theta*) tuple or an (N, 3) array
 f(k DT), k = 0..N-1 (a trajectory, as `motion.control_step` takes it).
