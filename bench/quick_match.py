@@ -1,7 +1,8 @@
 """Quick matches without ROS: the team's pure core against the scripted opponent, for tuning.
 
-    python bench/quick_match.py [--minutes 10] [--seeds 1,2] [--selectors paper,always_shoot,pass_nearest]
-                                [--team k=v ...] [--opponent mix]
+    python bench/quick_match.py [--minutes 10] [--seeds 1-16] [--jobs 2] [--selectors paper,always_shoot,pass_nearest]
+                                [--team k=v ...] [--prob k=v ...] [--ctrl k=v ...] [--opponent mix]
+                                [--png docs/img/bench_quick_match.png] [--plot-goals /tmp/goals.png]
 
 The same pybullet world, referee, scripted opponent and pure functions as the
 graph (team_plan.plan_frame, motion.control_step, ball_filter.predict_trajectory),
@@ -9,7 +10,9 @@ but with the true poses and ball instead of vision and the ball filter, in one
 process: about 10x faster than bench/match.py. The commands of a frame act 4
 physics steps (17 ms) later and, as through the 20 Hz radio, only 2 frames in 3
 send new ones. Its figures are for choosing team-play changes quickly; the
-results the README reports are bench/match.py's, the whole graph.
+whole graph is bench/match.py's. One match is chaotic (a different choice in
+one frame gives a different match): read the mean goal difference over many
+seeds and its standard error, which the last table prints.
 """
 from __future__ import annotations
 
