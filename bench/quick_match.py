@@ -95,12 +95,12 @@ def play(selector: str, seconds: float, seed: int, team_kw: dict, opponent: str 
                 kind = c.action if math.cos(c.theta_star) >= 0 else c.action + " back"
                 actions[kind] = actions.get(kind, 0) + 1
             pending = {}
+            keys = list(world.robots)   # every robot's position and velocity, read once a frame
+            xy = np.array([world.robot_pose(*key)[:2] for key in keys])
+            vel = np.array([world.robot_velocity(*key)[:2] for key in keys])
             for i, target in plan.targets.items():
-                others = [(world.robot_pose(*key)[:2], world.robot_velocity(*key)[:2])
-                          for key in world.robots if key != (ours, i)]
-                pts = np.array([o[0] for o in others])
-                vel = np.array([o[1] for o in others])
-                obstacles = lead_obstacles(poses[i], pts, vel, ctrl.v_max, obstacle_lead)
+                others = np.array([key != (ours, i) for key in keys])
+                obstacles = lead_obstacles(poses[i], xy[others], vel[others], ctrl.v_max, obstacle_lead)
                 out = control_step(poses[i], target, obstacles, ctrl)
                 pending[i] = (out.v_l, out.v_r)
         cmds = opponents.policy_commands(opponent, theirs, opp, (bx, by), opponent_speed, ctrl.wheel_base, home)

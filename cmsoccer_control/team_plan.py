@@ -109,12 +109,13 @@ def clearing_direction(ball, team: str, radius: float) -> Optional[float]:
     return math.atan2(dy, dx) if (dx, dy) != (0.0, 0.0) else (0.0 if gx < 0 else math.pi)
 
 
-def _slots(n: int, ball, path, opponents, goal, params: TeamParams, clear: Optional[float] = None) -> list:
+def _slots(n: int, ball, path, opponents, goal, params: TeamParams, clear: Optional[float],
+           in_area: bool) -> list:
     """The n places for the robots without a role yet, as (role, target): pressers first (the ball's
-    path, pushed towards the goal), then a defender, then supporters."""
+    path, pushed towards the goal; none while the ball is in our defense area), then a defender,
+    then supporters."""
     slots = []
-    if params.pressers > 0 and n and not (params.area_depth > 0.0 and roles.in_defense_area(
-            ball, params.team, params.area_depth, params.area_half_width)):
+    if params.pressers > 0 and n and not in_area:
         th = shoot_direction(ball, goal, opponents).theta_star if clear is None else clear
         for _ in range(min(params.pressers, n)):
             slots.append((roles.PRESSER, np.column_stack([path, np.full(len(path), th)])))
@@ -193,7 +194,7 @@ def plan_frame(poses: Mapping[int, Sequence[float]], path: np.ndarray, opponents
         th = pass_direction(ball, poses[receiver][:2], params.pass_lead, goal=goal)
         lead = (poses[receiver][0] + params.pass_lead * math.cos(th),
                 poses[receiver][1] + params.pass_lead * math.sin(th))
-        targets[receiver] = roles.receiver_target(poses[receiver][:2], lead, params.team)
+        targets[receiver] = _area(roles.receiver_target(poses[receiver][:2], lead, params.team), params)
     for i in assigned:
         if assigned[i] == roles.GOALIE and in_area:
             th = clearing_direction(ball, params.team, math.inf)
@@ -201,10 +202,8 @@ def plan_frame(poses: Mapping[int, Sequence[float]], path: np.ndarray, opponents
         elif assigned[i] == roles.GOALIE:
             targets[i] = roles.goalie_target(ball, params.team, path if params.goalie_predict else None)
     rest = sorted(i for i in poses if i not in assigned)
-    slots = _slots(len(rest), ball, path, opponents, goal, params, clear)
+    slots = _slots(len(rest), ball, path, opponents, goal, params, clear, in_area)
     for i, (role, target) in zip(rest, _assign(rest, poses, slots)):
         assigned[i] = role
         targets[i] = _area(target, params)
-    if receiver is not None:
-        targets[receiver] = _area(targets[receiver], params)
     return Plan(targets, assigned, cands, chosen)

@@ -346,8 +346,8 @@ def pr_shoot(ball, goal: Goal, opponents, params: ProbabilityParams = Probabilit
                              * exp(-max(0, D - shoot_dist_free) / shoot_dist_scale)
 
     In [0, shoot_max]; strictly increasing in the open width w; for a fully
-    blocked goal shoot_max * shoot_blocked * the distance factor (0 with the
-    default shoot_blocked = 0); 0 for a ball not in front of the goal line;
+    blocked goal shoot_max * shoot_blocked * the distance factor (0 with
+    shoot_blocked = 0); 0 for a ball not in front of the goal line;
     non-increasing in D.
     """
     aim = shoot_direction(ball, goal, opponents, robot_radius=params.opponent_radius)
