@@ -41,9 +41,13 @@ DELIMITER = "=" * 80
 BUILTIN_TYPES = frozenset({
     "bool", "byte", "char", "float32", "float64", "int8", "uint8", "int16", "uint16",
     "int32", "uint32", "int64", "uint64", "string", "wstring"})
-# Chunk size: rosbag2's mcap default (mcap-cpp) is 768 KiB; 1 MiB holds two or
-# three compressed frames plus their state messages.
-CHUNK_SIZE = 1024 * 1024
+# Chunk size (uncompressed): 4 MiB, the chunk size of rosbag2's zstd_small
+# preset. The writer keeps one chunk index (~2 KB: an offset per channel) per
+# chunk until the summary is written; a match at image_every 3 fills 200 1-MiB
+# chunks per sim minute, so with 1 MiB the recorder grew 0.35 MB per sim minute
+# (+12 % RSS over a 30-minute soak), with 4 MiB a quarter of that. The price: a
+# SIGKILLed recorder loses up to one chunk, about one second of a match.
+CHUNK_SIZE = 4 * 1024 * 1024
 
 _CONSTANT = re.compile(r"^[A-Za-z][A-Za-z0-9_]*\s*=")
 _NAME = re.compile(r"^([A-Za-z][A-Za-z0-9_]*)/(?:([A-Za-z][A-Za-z0-9_]*)/)?([A-Za-z][A-Za-z0-9_]*)$")
