@@ -71,6 +71,7 @@ class MotionControllerNode(Node):
                                     approach_reach=p.approach_reach, horizon=p.horizon,
                                     field=(HALF_LENGTH, HALF_WIDTH) if p.wall_room else None)
         self.target_msg = None
+        self.target = None         # convert.parse_target of the newest target, or its Rejected error
         self.target_rx_ns = None
         self.last_seen_ns = None
         # (stamp ns, (N, 2) points, (N, 2) velocities) of the newest frame, per team
@@ -92,7 +93,12 @@ class MotionControllerNode(Node):
                                f"w_gamma={weights.w_gamma:g}, publishing {self.pub.topic_name}")
 
     def on_target(self, msg) -> None:
+        """Read the target once, here, off the camera-to-radio path; a bad one is kept as its error."""
         self.target_msg = msg
+        try:
+            self.target = convert.parse_target(msg)
+        except ValueError as e:
+            self.target = e
         self.target_rx_ns = self.get_clock().now().nanoseconds
 
     @staticmethod
@@ -133,19 +139,19 @@ class MotionControllerNode(Node):
         else:  # briefly unseen: hold the last command (still one cmd_vel per frame)
             self._publish(ns, *(self.last_output or (0.0, 0.0)))
             return
-        if self.target_msg is None:
+        if self.target is None:
             self._stop(ns, "no target yet")
             return
         now = self.get_clock().now().nanoseconds
         if self.p.target_timeout > 0 and now - self.target_rx_ns > self.p.target_timeout * NS:
             self._stop(ns, f"target older than {self.p.target_timeout:g} s")
             return
-        try:
-            target = convert.target_from_path(self.target_msg, ns, self.params.dt, self.params.horizon)
-        except ValueError as e:  # kept: a steady bad target is rejected every frame, logged once per kind
+        if isinstance(self.target, ValueError):  # a steady bad target stops every frame, logged once per kind
+            e = self.target
             self.rejections(f"target_{getattr(e, 'kind', 'invalid')}", f"bad target: {e}; stopping")
             self._stop(ns, "bad target")
             return
+        target = convert.resample_target(self.target, ns, self.params.dt, self.params.horizon)
         pose = me.as_tuple()
         obstacles = np.vstack([lead_obstacles(pose, pts, vel, self.params.v_max, self.p.obstacle_lead)
                                for _, pts, vel in (self.mates, self.opponents)])

@@ -171,16 +171,16 @@ def path_from_poses(ns: int, poses, stamps_ns=None):
     return path
 
 
-def target_from_path(msg, now_ns: int, dt: float, horizon: float):
-    """A target for the motion core from a nav_msgs/Path.
+def parse_target(msg):
+    """A nav_msgs/Path target checked and read once: the stationary tuple (x*, y*, theta*)
+    for one pose, else (stamps ns as an int64 array, (N, 3) x, y, theta array) for f(t).
 
-    One pose: the stationary tuple (x*, y*, theta*). Several: f(t) resampled
-    on t = k dt, k = 0..round(horizon/dt), t relative to `now_ns` (linear in
-    x, y and unwrapped theta; held constant beyond the ends), as an (N, 3)
-    array. `Rejected` (a ValueError naming its kind) for an empty path, a
-    frame other than 'field' (the path's, or a pose's unless empty), a
-    non-finite value, a point more than TARGET_MARGIN outside the field, or
-    stamps that do not increase.
+    `Rejected` (a ValueError naming its kind) for an empty path, a frame other
+    than 'field' (the path's, or a pose's unless empty), a non-finite value, a
+    point more than TARGET_MARGIN outside the field, or stamps that do not
+    increase. The motion controller parses each target when it arrives and only
+    resamples it (`resample_target`) when a camera frame comes: the Python loop
+    over the poses is then off the camera-to-radio path.
     """
     n = len(msg.poses)
     if n == 0:
@@ -196,12 +196,28 @@ def target_from_path(msg, now_ns: int, dt: float, horizon: float):
         raise Rejected("outside", f"target more than {TARGET_MARGIN:g} m outside the field")
     if n == 1:
         return tuple(float(v) for v in xyz[0])
-    t = np.array([ns_from_stamp(p.header.stamp) - now_ns for p in msg.poses], dtype=float) / NS
-    if np.any(np.diff(t) <= 0):
+    stamps = np.array([ns_from_stamp(p.header.stamp) for p in msg.poses], dtype=np.int64)
+    if np.any(np.diff(stamps) <= 0):
         raise Rejected("stamps", "target path stamps are not increasing")
+    xyz[:, 2] = np.unwrap(xyz[:, 2])
+    return stamps, xyz
+
+
+def resample_target(parsed, now_ns: int, dt: float, horizon: float):
+    """A parsed target (`parse_target`) for the motion core at `now_ns`: the stationary tuple as
+    it is; f(t) resampled on t = k dt, k = 0..round(horizon/dt), t relative to `now_ns` (linear
+    in x, y and unwrapped theta; held constant beyond the ends), as an (N, 3) array."""
+    if isinstance(parsed, tuple) and len(parsed) == 3:
+        return parsed
+    stamps, xyz = parsed
+    t = (stamps - now_ns) / NS
     grid = np.arange(round(horizon / dt) + 1) * dt
-    th = np.unwrap(xyz[:, 2])
     out = np.column_stack([np.interp(grid, t, xyz[:, 0]), np.interp(grid, t, xyz[:, 1]),
-                           np.interp(grid, t, th)])
+                           np.interp(grid, t, xyz[:, 2])])
     out[:, 2] = (out[:, 2] + np.pi) % (2 * np.pi) - np.pi
     return out
+
+
+def target_from_path(msg, now_ns: int, dt: float, horizon: float):
+    """A target for the motion core from a nav_msgs/Path: `parse_target` then `resample_target`."""
+    return resample_target(parse_target(msg), now_ns, dt, horizon)
