@@ -69,26 +69,15 @@ from rclpy.serialization import deserialize_message
 from std_msgs.msg import UInt8MultiArray
 
 from cmsoccer_msgs_py import convert, radio, topics
-from cmsoccer_msgs_py.bag import header_stamp_ns
+from cmsoccer_msgs_py.bag import header_stamp_ns, realtime_minus_monotonic_ns
+from cmsoccer_sim.latency import STAGES, exposure_ns, latency_rows, percentile as pct, stage_latencies
 
 NS = convert.NS
 TICK = os.sysconf("SC_CLK_TCK")
-STAGES = ["camera", "vision", "ball_filter", "team"] + [f"controller_{i}" for i in range(5)] + ["radio"]
 
 
 def loadavg() -> str:
     return "load average " + " ".join(open("/proc/loadavg").read().split()[:3])
-
-
-def realtime_minus_monotonic_ns() -> int:
-    best = None
-    for _ in range(20):  # the tightest bracket of one CLOCK_REALTIME read between two monotonic reads
-        a = time.monotonic_ns()
-        r = time.time_ns()
-        b = time.monotonic_ns()
-        if best is None or b - a < best[0]:
-            best = (b - a, r - (a + b) // 2)
-    return best[1]
 
 
 class Probe(Node):
@@ -105,10 +94,7 @@ class Probe(Node):
         self.clock = []  # (sim ns, source timestamp ns)
         deep = lambda q: QoSProfile(history=q.history, depth=200, reliability=q.reliability,  # noqa: E731
                                     durability=q.durability)
-        stages = [("camera", topics.CAMERA_INFO), ("vision", topics.vision_team("yellow")),
-                  ("ball_filter", topics.BALL_STATE), ("team", topics.TEAM_DECISION)]
-        stages += [(f"controller_{i}", topics.robot_cmd_vel("yellow", i)) for i in range(5)]
-        for name, t in stages:
+        for name, t in topics.latency_stages("yellow")[:-1]:
             self.create_subscription(t.type, t.name, lambda d, info, n=name: self.stamped(n, d, info),
                                      deep(t.qos), raw=True)
         self.create_subscription(topics.RADIO_TX.type, topics.RADIO_TX.name, self.on_radio, deep(topics.RADIO_TX.qos),
@@ -150,19 +136,6 @@ def proc_stats(pid):
     with open(f"/proc/{pid}/status") as f:
         rss = int(re.search(r"VmRSS:\s+(\d+)", f.read()).group(1)) / 1024
     return cpu, rss
-
-
-def pct(x, q):
-    return float(np.percentile(x, q)) if len(x) else float("nan")
-
-
-def stage_rows(series):
-    rows = []
-    for st in STAGES:
-        lat = series.get(st, np.zeros(0))
-        if len(lat):
-            rows.append([st, len(lat), f"{pct(lat, 50):.2f}", f"{pct(lat, 99):.2f}", f"{lat.max():.2f}"])
-    return rows
 
 
 def trace_report(folder: Path) -> str:
@@ -337,20 +310,13 @@ def main():
         assert probe.zero_mono is not None, "no /game/state with monotonic_at_sim_zero: was the sim in realtime mode?"
         offset = realtime_minus_monotonic_ns()
         ref = "exposure (the camera stamp)"
-    series = {}
-    for st in STAGES:
-        lat = []
-        for ns, src in written.get(st, {}).items():
-            if not from_ns <= ns <= to_ns:
-                continue
-            if lockstep:
-                if ns in base and st != "camera":
-                    lat.append((src - base[ns]) / 1e6)
-            else:
-                exposure = probe.zero_mono * NS + ns / probe.rtf + offset
-                lat.append((src - exposure) / 1e6)
-        series[st] = np.array(lat)
-    rows = stage_rows(series)
+    if lockstep:
+        series = stage_latencies({st: v for st, v in written.items() if st != "camera"}, base.get, from_ns, to_ns)
+    else:
+        series = stage_latencies(written, lambda ns: exposure_ns(ns, probe.zero_mono, probe.rtf, offset),
+                                 from_ns, to_ns)
+    series = {st: series.get(st, np.zeros(0)) for st in STAGES}
+    rows = latency_rows(series)
     print(f"\n{a.label} latency from {ref} to each stage's output (DDS source timestamp), ms, "
           f"{a.seconds:g} sim s, {a.clock}; {load0} at start, {load1} at end\n")
     print(table(["stage", "messages", "p50", "p99", "max"], rows))

@@ -11,8 +11,11 @@ receive time in sim time: the latest /clock value this node has seen (a /clock
 message itself is logged at its own value). Until the first /clock arrives
 there is no sim time: a stamped message is then logged at its stamp (in
 lockstep exactly the sim time it was published at), an unstamped one is
-dropped (counted, one log line). publish_time is the message's header stamp
-(types whose first field is a Header, or a Time like /clock), else log_time.
+dropped (counted, one log line). publish_time is the DDS source timestamp:
+the moment the publisher wrote the message (CLOCK_REALTIME ns, whatever the
+node's clock); with CLOCK_REALTIME - CLOCK_MONOTONIC at the start, kept in the
+rosbag2 metadata's custom_data, the report turns these into each stage's
+latency from the camera frame (cmsoccer_sim.latency).
 What is published before the recorder has discovered its publisher is not in
 the bag (volatile topics): start the recorder first.
 
@@ -67,6 +70,9 @@ PARAMS = [
     Param("team", "yellow", "our team: whose /<team>/robot_<i>/* topics are recorded", choices=TEAMS),
     Param("image_every", IMAGE_EVERY, "record camera image_raw + camera_info of every Nth frame "
           "(1 = all 30 Hz, 0 = none); 3: a 60 s match is ~5 MB (1: ~9.4 MB, 0: ~2.9 MB)", 0, 100000),
+    Param("source_times", True, "publish_time = each message's DDS source timestamp, for the latency "
+          "report (needs rclpy's SingleThreadedExecutor: ~11 % of a core for a match against ~5 % on the "
+          "EventsExecutor, which passes no message info); false: publish_time = log_time"),
     Param("topics", [], "topics to record instead of all contract topics: contract names, "
           "'/name:pkg/msg/Type' for others, '*' = all contract topics (e.g. ['*', '/x:std_msgs/msg/String'])"),
 ]
@@ -133,6 +139,7 @@ class BagRecorderNode(Node):
             self.set_parameters([Parameter("use_sim_time", value=True)])
         self.sim_time = self.get_parameter("use_sim_time").value
         self.p = declare_all(self, [p for p in PARAMS if p.name != "topics"])
+        self.needs_message_info = self.p.source_times  # the runner's executor choice (runner.run)
         self.topics = select_topics(self.p.team, declare_string_list(self, PARAMS[-1]))
         if self.p.image_every == 0:
             self.topics = [t for t in self.topics if t.name not in CAMERA]
@@ -153,6 +160,8 @@ class BagRecorderNode(Node):
             folder.mkdir(parents=True, exist_ok=True)
             self.path = bag_path(folder, self.p.seed)
             self.writer = bag.BagWriter(self.path)
+            if self.p.source_times:
+                self.writer.custom_data[bag.CLOCK_OFFSET_KEY] = str(bag.realtime_minus_monotonic_ns())
             # A stop signal can also land where no handler sees the node: at the very end of this
             # __init__, before the runner holds the node (its destroy_node would never run). The
             # interpreter's exit still finishes the file then.
@@ -173,7 +182,11 @@ class BagRecorderNode(Node):
 
     def _subscribe(self) -> None:
         # Our own /clock subscription gives the time base (and records /clock when selected).
-        self.create_subscription(topics.CLOCK.type, topics.CLOCK.name, self._on_clock, topics.CLOCK.qos, raw=True)
+        if self.p.source_times:
+            self.create_subscription(topics.CLOCK.type, topics.CLOCK.name, self._on_clock, topics.CLOCK.qos, raw=True)
+        else:
+            self.create_subscription(topics.CLOCK.type, topics.CLOCK.name, lambda data: self._on_clock(data, None),
+                                     topics.CLOCK.qos, raw=True)
         for t in self.topics:
             if t.name == topics.CLOCK.name:
                 continue
@@ -181,8 +194,11 @@ class BagRecorderNode(Node):
             qos = QoSProfile(history=t.qos.history, depth=max(t.qos.depth, 30), reliability=t.qos.reliability,
                              durability=t.qos.durability)
             stamped = bag.stamped(bag.type_name_of(t.type))
-            self.create_subscription(t.type, t.name, lambda data, n=t.name, s=stamped: self._on_message(n, data, s),
-                                     qos, raw=True)
+            if self.p.source_times:
+                cb = lambda data, info, n=t.name, s=stamped: self._on_message(n, data, s, info)  # noqa: E731
+            else:
+                cb = lambda data, n=t.name, s=stamped: self._on_message(n, data, s, None)  # noqa: E731
+            self.create_subscription(t.type, t.name, cb, qos, raw=True)
 
     # --- time ---------------------------------------------------------------------------------
     def _now_ns(self) -> int | None:
@@ -192,13 +208,13 @@ class BagRecorderNode(Node):
             return None
         return max(self._clock_ns, self.get_clock().now().nanoseconds)
 
-    def _on_clock(self, data: bytes) -> None:
+    def _on_clock(self, data: bytes, info: dict | None) -> None:
         ns = bag.header_stamp_ns(data)
         if ns is not None and (self._clock_ns is None or ns > self._clock_ns):
             self._clock_ns = ns
         if any(t.name == topics.CLOCK.name for t in self.topics):
             log = ns if (self.sim_time and ns is not None) else self._now_ns()
-            self._write(topics.CLOCK.name, data, log, ns)
+            self._write(topics.CLOCK.name, data, log, info and info["source_timestamp"])
 
     # --- recording ----------------------------------------------------------------------------
     def _keep_camera(self, stamp: int | None) -> bool:
@@ -213,7 +229,7 @@ class BagRecorderNode(Node):
                 del self._camera_keep[next(iter(self._camera_keep))]
         return keep
 
-    def _on_message(self, name: str, data: bytes, stamped: bool) -> None:
+    def _on_message(self, name: str, data: bytes, stamped: bool, info: dict | None) -> None:
         if self.writer is None:
             return
         stamp = bag.header_stamp_ns(data) if stamped else None
@@ -228,7 +244,7 @@ class BagRecorderNode(Node):
                 self.dropped_before_clock += 1
                 return
             now = stamp
-        self._write(name, data, now, stamp)
+        self._write(name, data, now, info and info["source_timestamp"])
 
     def _write(self, name: str, data: bytes, log_ns: int | None, publish_ns: int | None) -> None:
         if self.writer is None or log_ns is None:

@@ -24,6 +24,7 @@ import importlib
 import json
 import os
 import re
+import time
 from functools import lru_cache
 from pathlib import Path
 from typing import Iterator, Sequence
@@ -48,12 +49,28 @@ BUILTIN_TYPES = frozenset({
 # (+12 % RSS over a 30-minute soak), with 4 MiB a quarter of that. The price: a
 # SIGKILLed recorder loses up to one chunk, about one second of a match.
 CHUNK_SIZE = 4 * 1024 * 1024
+# custom_data key of the rosbag2 metadata: CLOCK_REALTIME - CLOCK_MONOTONIC (ns) when recording
+# began, to map the source timestamps (publish_time) onto the sim's monotonic camera clock.
+CLOCK_OFFSET_KEY = "cmsoccer_realtime_minus_monotonic_ns"
 
 _CONSTANT = re.compile(r"^[A-Za-z][A-Za-z0-9_]*\s*=")
 _NAME = re.compile(r"^([A-Za-z][A-Za-z0-9_]*)/(?:([A-Za-z][A-Za-z0-9_]*)/)?([A-Za-z][A-Za-z0-9_]*)$")
 
 
 # --- message definitions -------------------------------------------------------------------------
+def realtime_minus_monotonic_ns() -> int:
+    """CLOCK_REALTIME - CLOCK_MONOTONIC now, ns: the tightest bracket of a realtime read between two
+    monotonic reads out of 20."""
+    best = None
+    for _ in range(20):
+        a = time.monotonic_ns()
+        r = time.time_ns()
+        b = time.monotonic_ns()
+        if best is None or b - a < best[0]:
+            best = (b - a, r - (a + b) // 2)
+    return best[1]
+
+
 def split_type_name(type_name: str) -> tuple[str, str, str]:
     """'sensor_msgs/msg/Image' or 'sensor_msgs/Image' -> ('sensor_msgs', 'msg', 'Image')."""
     m = _NAME.match(type_name)
@@ -292,6 +309,7 @@ class BagWriter:
         self.start_ns: int | None = None
         self.end_ns: int | None = None
         self.closed = False
+        self.custom_data: dict[str, str] = {}  # the rosbag2 metadata's custom_data (string -> string)
 
     def add_topic(self, name: str, type_name: str, qos) -> int:
         """Register a topic once (schema once per type); returns its channel id."""
@@ -347,7 +365,7 @@ class BagWriter:
             "relative_file_paths": [self.path.name],
             "files": [{"path": self.path.name, "starting_time": {"nanoseconds_since_epoch": start},
                        "duration": {"nanoseconds": duration}, "message_count": self.message_count}],
-            "custom_data": None, "ros_distro": ROS_DISTRO}
+            "custom_data": dict(self.custom_data) or None, "ros_distro": ROS_DISTRO}
         return yaml.safe_dump(doc, sort_keys=False, default_flow_style=False)
 
     def close(self) -> None:
@@ -379,14 +397,19 @@ class BagWriter:
 
 
 # --- reading ---------------------------------------------------------------------------------
-def read_bag(path, topics: Sequence[str] | None = None,
-             start_ns: int | None = None) -> Iterator[tuple[str, str, bytes, int]]:
-    """(topic, type_name, serialized_bytes, log_time_ns) in log-time order.
+def read_bag(path, topics: Sequence[str] | None = None, start_ns: int | None = None,
+             publish_time: bool = False) -> Iterator[tuple]:
+    """(topic, type_name, serialized_bytes, log_time_ns) in log-time order, with publish_time_ns
+    appended when `publish_time` is true.
 
     topics: only these (None = all); start_ns: only messages logged at or
     after it. A file without a summary (a recorder killed with SIGKILL) is
     read linearly, in file order, as far as it is whole.
     """
+    def row(channel, schema, message):
+        out = (channel.topic, (schema.name if schema else ""), bytes(message.data), message.log_time)
+        return out + (message.publish_time,) if publish_time else out
+
     with open(path, "rb") as f:
         reader = make_reader(f)
         try:
@@ -398,11 +421,25 @@ def read_bag(path, topics: Sequence[str] | None = None,
             wanted = None if topics is None else set(topics)
             for channel, schema, message in _linear_records(f):
                 if (wanted is None or channel.topic in wanted) and (start_ns is None or message.log_time >= start_ns):
-                    yield channel.topic, (schema.name if schema else ""), bytes(message.data), message.log_time
+                    yield row(channel, schema, message)
             return
         for schema, channel, message in reader.iter_messages(topics=topics, log_time_order=True,
                                                              starting_at=start_ns):
-            yield channel.topic, (schema.name if schema else ""), bytes(message.data), message.log_time
+            yield row(channel, schema, message)
+
+
+def bag_custom_data(path) -> dict[str, str]:
+    """The custom_data of the bag's rosbag2 metadata record ({} if it has none or is not finished)."""
+    import yaml
+    with open(path, "rb") as f:
+        try:
+            for record in make_reader(f).iter_metadata():
+                if record.name == "rosbag2":
+                    meta = yaml.safe_load(record.metadata.get("serialized_metadata", "")) or {}
+                    return {str(k): str(v) for k, v in (meta.get("custom_data") or {}).items()}
+        except Exception:  # noqa: BLE001 - not finished (no summary to find the record by)
+            pass
+    return {}
 
 
 def _linear_records(f):

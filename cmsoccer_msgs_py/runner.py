@@ -13,8 +13,10 @@ wake-up). Measured on the full graph in real time (bench/latency.py, A/B):
 CPU of all nodes 126-137 % -> 99-109 % of a core (a 200 Hz timer alone:
 7 % -> 1 %), end to end p50 149 ms and 1.5 s (the sim fell behind real time)
 -> 14 ms, at a load average of 10 to 15. It passes no message info (a
-callback taking (msg, info) crashes it). CMSOCCER_EXECUTOR=single selects the
-SingleThreadedExecutor instead.
+callback taking (msg, info) raises SystemError in spin_once, rclpy 7.1): a
+node whose `needs_message_info` is true gets the SingleThreadedExecutor
+(the bag recorder, for the source timestamps); CMSOCCER_EXECUTOR=single
+selects it for every node.
 """
 from __future__ import annotations
 
@@ -69,7 +71,8 @@ def run(node_factory, prog: str, description: str, params, args=None, extra_args
     try:
         node = node_factory(ns) if extra_args is not None else node_factory()
         done = getattr(node, "done", None)
-        executor = SingleThreadedExecutor() if os.environ.get("CMSOCCER_EXECUTOR") == "single" else EventsExecutor()
+        single = os.environ.get("CMSOCCER_EXECUTOR") == "single" or getattr(node, "needs_message_info", False)
+        executor = SingleThreadedExecutor() if single else EventsExecutor()
         executor.add_node(node)
         # spin_once with a timeout, not spin(): a stop signal only sets a flag (and under
         # rclpy/Fast DDS a signal's wake-up was sometimes lost: an idle node hung on 1 SIGINT

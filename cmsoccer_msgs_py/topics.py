@@ -113,3 +113,12 @@ def all_topics(team: str = "yellow") -> list[Topic]:
     per_robot = [t for i in range(ROBOTS_PER_TEAM)
                  for t in (robot_target(team, i), robot_cmd_vel(team, i))]
     return fixed + per_robot + [TEAM_DECISION]
+
+
+def latency_stages(team: str = "yellow") -> list[tuple[str, Topic]]:
+    """(stage, the topic of its output) along the camera-to-radio path, as cmsoccer_sim.latency names
+    them: every message on these carries its camera frame's stamp (the radio's inside its packet)."""
+    stages = [("camera", CAMERA_INFO), ("vision", vision_team(team)), ("ball_filter", BALL_STATE),
+              ("team", TEAM_DECISION)]
+    stages += [(f"controller_{i}", robot_cmd_vel(team, i)) for i in range(ROBOTS_PER_TEAM)]
+    return stages + [("radio", RADIO_TX)]

@@ -6,7 +6,9 @@ Reads ground truth (/sim/truth/*), /game/state, /radio/tx and the frame
 stamps from the bag; writes PREFIX.png (field to scale, robot and ball
 trajectories coloured by time, goals marked) and PREFIX.txt (score,
 possession, passes, shots, touches, radio commands per second per robot,
-camera frames and how many the radio answered), and prints the text.
+camera frames and how many the radio answered, and the latency of every
+stage from the camera frame: p50 / p99 / max, see cmsoccer_sim.latency),
+and prints the text.
 """
 from __future__ import annotations
 
@@ -19,9 +21,10 @@ import numpy as np
 from mcap.exceptions import McapError
 from rclpy.serialization import deserialize_message
 
-from cmsoccer_msgs_py import convert, radio
-from cmsoccer_msgs_py.bag import import_type, read_bag
+from cmsoccer_msgs_py import convert, radio, topics
+from cmsoccer_msgs_py.bag import CLOCK_OFFSET_KEY, bag_custom_data, header_stamp_ns, import_type, read_bag
 from cmsoccer_msgs_py.field import ROBOTS_PER_TEAM, TEAMS
+from cmsoccer_sim import latency
 from cmsoccer_sim.match_stats import match_stats
 
 NS = convert.NS
@@ -29,9 +32,21 @@ TRUTH = ["/sim/truth/ball", "/sim/truth/yellow", "/sim/truth/blue", "/game/state
 
 
 def load(path) -> dict:
-    """Per-frame arrays from a bag: t, ball (N,2), robots {team: (N,5,2)}, goals, radio, frames."""
+    """Per-frame arrays from a bag: t, ball (N,2), robots {team: (N,5,2)}, goals, radio, frames; and
+    written: team -> stage -> {camera stamp: publish_time} (the stages' outputs, for the latency)."""
     types, ball, teams, games, packets, clock = {}, {}, {t: {} for t in TEAMS}, [], [], []
-    for topic, type_name, data, log_ns in read_bag(path, TRUTH):
+    stage_of = {(team, t.name): st for team in TEAMS for st, t in topics.latency_stages(team)[:-1]}
+    written = {team: {} for team in TEAMS}
+    wanted = TRUTH + sorted({name for _, name in stage_of})
+    for topic, type_name, data, log_ns, pub_ns in read_bag(path, wanted, publish_time=True):
+        stages = [(team, st) for (team, name), st in stage_of.items() if name == topic]
+        if stages:
+            ns = header_stamp_ns(data)
+            for team, st in stages:
+                if ns is not None:
+                    written[team].setdefault(st, {}).setdefault(ns, pub_ns)
+            if topic not in TRUTH:
+                continue
         if topic not in types:
             types[topic] = import_type(type_name)
         msg = deserialize_message(data, types[topic])
@@ -46,6 +61,8 @@ def load(path) -> dict:
             pkt, _ = radio.decode(bytes(msg.data))
             if pkt is not None:
                 packets.append(pkt)
+                for team in TEAMS:
+                    written[team].setdefault("radio", {}).setdefault(pkt.stamp_ns, pub_ns)
         elif topic == "/clock":
             clock.append(convert.ns_from_stamp(msg.clock))
     stamps = sorted(set(ball) & set(teams["yellow"]) & set(teams["blue"]))
@@ -53,8 +70,31 @@ def load(path) -> dict:
         raise ValueError(f"{path}: no ground truth (/sim/truth/*) recorded")
     robots = {t: np.array([teams[t][s] for s in stamps], dtype=float).reshape(len(stamps), ROBOTS_PER_TEAM, 2)
               for t in TEAMS}
+    ours = max(TEAMS, key=lambda team: sum(k.startswith("controller_") for k in written[team]))
+    offset = bag_custom_data(path).get(CLOCK_OFFSET_KEY)
     return {"t": np.array(stamps) / NS, "ball": np.array([ball[s] for s in stamps]), "robots": robots,
-            "games": games, "packets": packets, "frames": sorted(set(clock) | set(stamps))}
+            "games": games, "packets": packets, "frames": sorted(set(clock) | set(stamps)),
+            "written": written[ours], "clock_offset_ns": int(offset) if offset else None}
+
+
+def stage_latency(d: dict) -> tuple[str, dict]:
+    """(reference, stage -> latencies in ms) from a bag's `load`: from exposure in real time (the
+    sim's monotonic_at_sim_zero and the recorder's clock offset), else from the camera frame's
+    publication (its camera_info, kept for every image_every-th frame); ('', {}) if neither is known
+    or the bag has no clock offset (older recorders wrote header stamps as publish_time)."""
+    written = d.get("written") or {}
+    if d.get("clock_offset_ns") is None:
+        return "", {}
+    zero = next((g for g in reversed(d["games"]) if "monotonic_at_sim_zero" in g), None)
+    if zero is not None:
+        z, rtf = float(zero["monotonic_at_sim_zero"]), float(zero.get("real_time_factor", 1.0))
+        return "exposure", latency.stage_latencies(
+            written, lambda ns: latency.exposure_ns(ns, z, rtf, d["clock_offset_ns"]))
+    base = written.get("camera")
+    if not base:
+        return "", {}
+    return "camera publication", latency.stage_latencies(
+        {st: v for st, v in written.items() if st != "camera"}, base.get)
 
 
 def goals(games) -> list[tuple[float, str]]:
@@ -93,7 +133,14 @@ def summary(d: dict) -> dict:
         "radio_packets": full, "radio_acks": acks,
         "camera_frames": frames, "frames_answered_by_radio": len(answered & set(d["frames"])),
         "lockstep_timeouts": int(last.get("lockstep_timeouts", 0)),
+        "latency": latency_summary(d),
     }
+
+
+def latency_summary(d: dict) -> dict:
+    ref, series = stage_latency(d)
+    return {"reference": ref, "stages": {r[0]: {"n": r[1], "p50": float(r[2]), "p99": float(r[3]),
+                                                "max": float(r[4])} for r in latency.latency_rows(series)}}
 
 
 def text(s: dict) -> str:
@@ -110,6 +157,12 @@ def text(s: dict) -> str:
     lines.append(f"camera frames: {s['camera_frames']}, answered by the radio: {s['frames_answered_by_radio']} "
                  f"({dropped} not answered); radio packets {s['radio_packets']}, ACK_ONLY {s['radio_acks']}; "
                  f"lockstep timeouts {s['lockstep_timeouts']}")
+    lat = s.get("latency") or {}
+    if lat.get("stages"):
+        lines.append(f"latency from the camera frame's {lat['reference']} to each stage's output "
+                     f"(publish_time), ms: p50 / p99 / max (messages)")
+        for st, v in lat["stages"].items():
+            lines.append(f"  {st}: {v['p50']:.2f} / {v['p99']:.2f} / {v['max']:.2f} ({v['n']})")
     return "\n".join(lines)
 
 

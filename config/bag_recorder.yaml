@@ -11,5 +11,7 @@
     team: "yellow"
     # record camera image_raw + camera_info of every Nth frame (1 = all 30 Hz, 0 = none); 3: a 60 s match is ~5 MB (1: ~9.4 MB, 0: ~2.9 MB) [0, 100000]
     image_every: 3
+    # publish_time = each message's DDS source timestamp, for the latency report (needs rclpy's SingleThreadedExecutor: ~11 % of a core for a match against ~5 % on the EventsExecutor, which passes no message info); false: publish_time = log_time
+    source_times: true
     # topics to record instead of all contract topics: contract names, '/name:pkg/msg/Type' for others, '*' = all contract topics (e.g. ['*', '/x:std_msgs/msg/String'])
     topics: []

@@ -184,11 +184,11 @@ def test_images_are_recorded_byte_for_byte_with_their_camera_info(recorded):
     with open(recorded["path"], "rb") as f:
         for _, channel, m in make_reader(f).iter_messages():
             if channel.topic == topics.CAMERA_IMAGE.name:
-                images[m.publish_time] = (m.data, m.log_time)
+                images[bag.header_stamp_ns(m.data)] = (m.data, m.log_time)
             elif channel.topic == topics.CAMERA_INFO.name:
-                infos.add(m.publish_time)
+                infos.add(bag.header_stamp_ns(m.data))
             elif channel.topic == topics.CLOCK.name:
-                assert m.log_time == m.publish_time  # a /clock is logged at its own value
+                assert m.log_time == bag.header_stamp_ns(m.data)  # a /clock is logged at its own value
                 clock[m.log_time] = m
     assert set(images) == infos
     stamps = sorted(images)
@@ -200,6 +200,19 @@ def test_images_are_recorded_byte_for_byte_with_their_camera_info(recorded):
     # messages, since CDR padding bytes are unspecified and differ between serialisers.
     sent = {convert.ns_from_stamp(deserialize_message(b, Image).header.stamp): b for b in recorded["frames"]}
     assert all(deserialize_message(images[s][0], Image) == deserialize_message(sent[s], Image) for s in stamps)
+
+
+def test_publish_time_is_the_moment_the_publisher_wrote_the_message(recorded):
+    """publish_time is the DDS source timestamp (CLOCK_REALTIME), in publishing order per topic, and
+    the rosbag2 metadata keeps the clock offset that maps it onto the camera's monotonic clock."""
+    before = recorded["path"].stat().st_mtime_ns
+    last = {}
+    for topic, _, data, _, pub_ns in bag.read_bag(recorded["path"], publish_time=True):
+        assert before - 600 * NS < pub_ns <= before, topic  # the wall clock of this run, not sim time
+        assert pub_ns >= last.get(topic, 0), topic
+        last[topic] = pub_ns
+    offset = int(bag.bag_custom_data(recorded["path"])[bag.CLOCK_OFFSET_KEY])
+    assert abs(offset - bag.realtime_minus_monotonic_ns()) < NS // 100  # the two clocks keep their offset
 
 
 def test_schemas_are_complete_ros2msg_definitions(recorded):
