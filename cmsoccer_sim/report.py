@@ -93,7 +93,7 @@ def stage_latency(d: dict) -> tuple[str, dict]:
     base = written.get("camera")
     if not base:
         return "", {}
-    return "camera publication", latency.stage_latencies(
+    return "publication", latency.stage_latencies(
         {st: v for st, v in written.items() if st != "camera"}, base.get)
 
 

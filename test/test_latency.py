@@ -44,7 +44,7 @@ def test_report_latency_from_exposure_in_real_time_and_from_the_camera_in_lockst
     assert s["stages"]["radio"]["p50"] == 8.0 and s["stages"]["camera"]["n"] == 30
     # Lockstep: no monotonic start; from the camera frame's publication, the camera stage itself left out.
     ref, series = report.stage_latency(dict(d, games=[{}]))
-    assert ref == "camera publication" and "camera" not in series
+    assert ref == "publication" and "camera" not in series
     assert np.allclose(series["vision"], 3.0) and np.allclose(series["radio"], 7.0)
     # A bag of an older recorder (publish_time = the header stamp, no clock offset): nothing.
     assert report.stage_latency(dict(d, clock_offset_ns=None)) == ("", {})
