@@ -14,8 +14,9 @@ lockstep exactly the sim time it was published at), an unstamped one is
 dropped (counted, one log line). publish_time is the DDS source timestamp:
 the moment the publisher wrote the message (CLOCK_REALTIME ns, whatever the
 node's clock); with CLOCK_REALTIME - CLOCK_MONOTONIC at the start, kept in the
-rosbag2 metadata's custom_data, the report turns these into each stage's
-latency from the camera frame (cmsoccer_sim.latency).
+rosbag2 metadata's custom_data (written when the file is finished), the report
+turns these into each stage's latency from the camera frame
+(cmsoccer_sim.latency). With -p source_times:=false publish_time = log_time.
 What is published before the recorder has discovered its publisher is not in
 the bag (volatile topics): start the recorder first.
 
@@ -80,6 +81,11 @@ DESCRIPTION = "record every contract topic (raw CDR) into one rosbag2-compatible
 CAMERA = (topics.CAMERA_IMAGE.name, topics.CAMERA_INFO.name)
 HEARTBEAT_S = 0.2
 EXTRA_QOS = QoSProfile(depth=10)  # reliable, volatile, keep last 10: like the contract's STATE_QOS
+
+
+def source_ns(info: dict | None) -> int | None:
+    """The DDS source timestamp of a message's info, None without info or when the RMW gave none (0)."""
+    return (info or {}).get("source_timestamp") or None
 
 
 def declare_string_list(node: Node, p: Param) -> list[str]:
@@ -214,7 +220,7 @@ class BagRecorderNode(Node):
             self._clock_ns = ns
         if any(t.name == topics.CLOCK.name for t in self.topics):
             log = ns if (self.sim_time and ns is not None) else self._now_ns()
-            self._write(topics.CLOCK.name, data, log, info and info["source_timestamp"])
+            self._write(topics.CLOCK.name, data, log, source_ns(info))
 
     # --- recording ----------------------------------------------------------------------------
     def _keep_camera(self, stamp: int | None) -> bool:
@@ -244,7 +250,7 @@ class BagRecorderNode(Node):
                 self.dropped_before_clock += 1
                 return
             now = stamp
-        self._write(name, data, now, info and info["source_timestamp"])
+        self._write(name, data, now, source_ns(info))
 
     def _write(self, name: str, data: bytes, log_ns: int | None, publish_ns: int | None) -> None:
         if self.writer is None or log_ns is None:

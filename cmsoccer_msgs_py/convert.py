@@ -173,7 +173,7 @@ def path_from_poses(ns: int, poses, stamps_ns=None):
 
 def parse_target(msg):
     """A nav_msgs/Path target checked and read once: the stationary tuple (x*, y*, theta*)
-    for one pose, else (stamps ns as an int64 array, (N, 3) x, y, theta array) for f(t).
+    for one pose, else (stamps ns as an int64 array, (N, 3) array of x, y and unwrapped theta) for f(t).
 
     `Rejected` (a ValueError naming its kind) for an empty path, a frame other
     than 'field' (the path's, or a pose's unless empty), a non-finite value, a

@@ -61,8 +61,7 @@ def load(path) -> dict:
             pkt, _ = radio.decode(bytes(msg.data))
             if pkt is not None:
                 packets.append(pkt)
-                for team in TEAMS:
-                    written[team].setdefault("radio", {}).setdefault(pkt.stamp_ns, pub_ns)
+                written[pkt.team].setdefault("radio", {}).setdefault(pkt.stamp_ns, pub_ns)
         elif topic == "/clock":
             clock.append(convert.ns_from_stamp(msg.clock))
     stamps = sorted(set(ball) & set(teams["yellow"]) & set(teams["blue"]))
@@ -70,7 +69,8 @@ def load(path) -> dict:
         raise ValueError(f"{path}: no ground truth (/sim/truth/*) recorded")
     robots = {t: np.array([teams[t][s] for s in stamps], dtype=float).reshape(len(stamps), ROBOTS_PER_TEAM, 2)
               for t in TEAMS}
-    ours = max(TEAMS, key=lambda team: sum(k.startswith("controller_") for k in written[team]))
+    ours = max(TEAMS, key=lambda team: (sum(k.startswith("controller_") for k in written[team]),
+                                        "radio" in written[team]))
     offset = bag_custom_data(path).get(CLOCK_OFFSET_KEY)
     return {"t": np.array(stamps) / NS, "ball": np.array([ball[s] for s in stamps]), "robots": robots,
             "games": games, "packets": packets, "frames": sorted(set(clock) | set(stamps)),
@@ -81,7 +81,8 @@ def stage_latency(d: dict) -> tuple[str, dict]:
     """(reference, stage -> latencies in ms) from a bag's `load`: from exposure in real time (the
     sim's monotonic_at_sim_zero and the recorder's clock offset), else from the camera frame's
     publication (its camera_info, kept for every image_every-th frame); ('', {}) if neither is known
-    or the bag has no clock offset (older recorders wrote header stamps as publish_time)."""
+    or the bag has no clock offset: older recorders wrote header stamps as publish_time, and a
+    recorder killed with SIGKILL never wrote its metadata record."""
     written = d.get("written") or {}
     if d.get("clock_offset_ns") is None:
         return "", {}

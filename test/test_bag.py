@@ -30,7 +30,7 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Image
 
 from cmsoccer_control.bag_player_node import BagPlayerNode, add_bag_argument
-from cmsoccer_control.bag_recorder_node import BagRecorderNode, select_topics
+from cmsoccer_control.bag_recorder_node import BagRecorderNode, select_topics, source_ns
 from cmsoccer_msgs_py import bag, convert, runner, topics
 from cmsoccer_msgs_py.field import TEAMS
 from cmsoccer_sim.sim_node import SimNode
@@ -213,6 +213,12 @@ def test_publish_time_is_the_moment_the_publisher_wrote_the_message(recorded):
         last[topic] = pub_ns
     offset = int(bag.bag_custom_data(recorded["path"])[bag.CLOCK_OFFSET_KEY])
     assert abs(offset - bag.realtime_minus_monotonic_ns()) < NS // 100  # the two clocks keep their offset
+
+
+def test_a_missing_source_timestamp_falls_back_to_log_time():
+    assert source_ns({"source_timestamp": 123}) == 123
+    assert source_ns({"source_timestamp": 0}) is None  # the RMW gave none: BagWriter then uses log_time
+    assert source_ns(None) is None                     # source_times false: no message info
 
 
 def test_schemas_are_complete_ros2msg_definitions(recorded):

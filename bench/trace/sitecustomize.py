@@ -21,6 +21,7 @@ never loaded by the nodes themselves.
 from __future__ import annotations
 
 import atexit
+import inspect
 import os
 import sys
 import time
@@ -54,18 +55,24 @@ def _install() -> None:
     orig_sub, orig_pub, orig_timer = Node.create_subscription, Node.create_publisher, Node.create_timer
 
     def create_subscription(self, msg_type, topic, callback, qos_profile, **kw):
-        # One argument: rclpy's EventsExecutor (the runner's) passes no message info.
+        # The same arity as the node's callback: rclpy passes message info to a two-argument one (the
+        # recorder's, on the SingleThreadedExecutor), none to a one-argument one.
         if not names:
             names.append(self.get_fully_qualified_name())
         cell = [topic]
 
-        def traced(msg):
+        def traced(msg, *info):
             t0 = now()
             try:
-                callback(msg)
+                callback(msg, *info)
             finally:
                 subs.append((cell[0], stamp_of(msg), t0, now()))
-        sub = orig_sub(self, msg_type, topic, traced, qos_profile, **kw)
+        try:
+            inspect.signature(callback).bind(object())
+            wrapper = lambda msg: traced(msg)  # noqa: E731
+        except TypeError:
+            wrapper = lambda msg, info: traced(msg, info)  # noqa: E731
+        sub = orig_sub(self, msg_type, topic, wrapper, qos_profile, **kw)
         cell[0] = sub.topic_name
         return sub
 
