@@ -239,9 +239,13 @@ def test_recorder_bag_is_whole_after_ctrl_c_while_writing_and_more_signals(execu
         executor.add_node(cam)
         assert spin(lambda: cam.image.get_subscription_count() >= 1 and cam.clock.get_subscription_count() >= 1,
                     timeout=30.0), "the recorder never subscribed"
-        for _ in range(30):                  # it records
+        # It records: frames until its first chunk is on disk (a 4 MiB chunk holds ~20 of these frames;
+        # frames sent before its reader has matched our writer are lost, so a fixed count is not enough).
+        deadline = time.monotonic() + 30.0
+        while time.monotonic() < deadline and not any(f.stat().st_size > 1_000_000 for f in tmp_path.glob("*.mcap")):
             cam.frame()
             executor.spin_once(timeout_sec=0.005)
+        assert any(f.stat().st_size > 1_000_000 for f in tmp_path.glob("*.mcap")), "the recorder wrote no chunk"
         sent = 0
         while p.poll() is None and sent < 3000:  # Ctrl-C while frames keep coming, and again and again
             p.send_signal(signal.SIGINT)
