@@ -70,7 +70,7 @@ from std_msgs.msg import UInt8MultiArray
 
 from cmsoccer_msgs_py import convert, radio, topics
 from cmsoccer_msgs_py.bag import header_stamp_ns, realtime_minus_monotonic_ns
-from cmsoccer_sim.latency import STAGES, exposure_ns, latency_rows, percentile as pct, stage_latencies
+from cmsoccer_sim.latency import STAGES, camera_latencies, latency_rows, percentile as pct
 
 NS = convert.NS
 TICK = os.sysconf("SC_CLK_TCK")
@@ -303,18 +303,11 @@ def main():
     result = {"label": a.label, "clock": a.clock, "seconds": a.seconds, "load_start": load0, "load_end": load1,
               "frames": len(frames)}
     if lockstep:
-        base = written.get("camera", {})
-        ref = "publication of the camera frame (camera_info)"
-        offset = None
+        ref, exposure = "publication of the camera frame (camera_info)", None
     else:
         assert probe.zero_mono is not None, "no /game/state with monotonic_at_sim_zero: was the sim in realtime mode?"
-        offset = realtime_minus_monotonic_ns()
-        ref = "exposure (the camera stamp)"
-    if lockstep:
-        series = stage_latencies({st: v for st, v in written.items() if st != "camera"}, base.get, from_ns, to_ns)
-    else:
-        series = stage_latencies(written, lambda ns: exposure_ns(ns, probe.zero_mono, probe.rtf, offset),
-                                 from_ns, to_ns)
+        ref, exposure = "exposure (the camera stamp)", (probe.zero_mono, probe.rtf, realtime_minus_monotonic_ns())
+    series = camera_latencies(written, exposure, from_ns, to_ns)
     series = {st: series.get(st, np.zeros(0)) for st in STAGES}
     rows = latency_rows(series)
     print(f"\n{a.label} latency from {ref} to each stage's output (DDS source timestamp), ms, "

@@ -188,11 +188,8 @@ class BagRecorderNode(Node):
 
     def _subscribe(self) -> None:
         # Our own /clock subscription gives the time base (and records /clock when selected).
-        if self.p.source_times:
-            self.create_subscription(topics.CLOCK.type, topics.CLOCK.name, self._on_clock, topics.CLOCK.qos, raw=True)
-        else:
-            self.create_subscription(topics.CLOCK.type, topics.CLOCK.name, lambda data: self._on_clock(data, None),
-                                     topics.CLOCK.qos, raw=True)
+        self.create_subscription(topics.CLOCK.type, topics.CLOCK.name, self._callback(self._on_clock),
+                                 topics.CLOCK.qos, raw=True)
         for t in self.topics:
             if t.name == topics.CLOCK.name:
                 continue
@@ -200,11 +197,13 @@ class BagRecorderNode(Node):
             qos = QoSProfile(history=t.qos.history, depth=max(t.qos.depth, 30), reliability=t.qos.reliability,
                              durability=t.qos.durability)
             stamped = bag.stamped(bag.type_name_of(t.type))
-            if self.p.source_times:
-                cb = lambda data, info, n=t.name, s=stamped: self._on_message(n, data, s, info)  # noqa: E731
-            else:
-                cb = lambda data, n=t.name, s=stamped: self._on_message(n, data, s, None)  # noqa: E731
+            cb = self._callback(lambda data, info, n=t.name, s=stamped: self._on_message(n, data, s, info))
             self.create_subscription(t.type, t.name, cb, qos, raw=True)
+
+    def _callback(self, fn):
+        """fn(data, info) as a subscription callback: rclpy passes message info to a two-argument one
+        (source_times; the SingleThreadedExecutor), and info is None without it."""
+        return fn if self.p.source_times else (lambda data: fn(data, None))
 
     # --- time ---------------------------------------------------------------------------------
     def _now_ns(self) -> int | None:

@@ -50,6 +50,17 @@ def stage_latencies(written: Mapping[str, Mapping[int, int]], reference: Callabl
     return out
 
 
+def camera_latencies(written: Mapping[str, Mapping[int, int]], exposure: Optional[tuple] = None,
+                     start_ns: int = 0, end_ns: Optional[int] = None) -> dict[str, np.ndarray]:
+    """`stage_latencies` from the camera frame: with exposure = (monotonic_at_sim_zero s, real-time
+    factor, realtime_minus_monotonic ns) from its exposure (real time), else from its publication,
+    written["camera"] (lockstep; the camera stage itself is then left out)."""
+    if exposure is not None:
+        return stage_latencies(written, lambda ns: exposure_ns(ns, *exposure), start_ns, end_ns)
+    base = written.get("camera", {})
+    return stage_latencies({st: v for st, v in written.items() if st != "camera"}, base.get, start_ns, end_ns)
+
+
 def percentile(x, q: float) -> float:
     return float(np.percentile(x, q)) if len(x) else float("nan")
 

@@ -35,15 +35,17 @@ def load(path) -> dict:
     """Per-frame arrays from a bag: t, ball (N,2), robots {team: (N,5,2)}, goals, radio, frames; and
     written: team -> stage -> {camera stamp: publish_time} (the stages' outputs, for the latency)."""
     types, ball, teams, games, packets, clock = {}, {}, {t: {} for t in TEAMS}, [], [], []
-    stage_of = {(team, t.name): st for team in TEAMS for st, t in topics.latency_stages(team)[:-1]}
+    stages_of = collections.defaultdict(list)  # topic -> [(team, stage)] whose output it is
+    for team in TEAMS:
+        for st, t in topics.latency_stages(team)[:-1]:
+            stages_of[t.name].append((team, st))
     written = {team: {} for team in TEAMS}
-    wanted = TRUTH + sorted({name for _, name in stage_of})
+    wanted = TRUTH + sorted(stages_of)
     for topic, type_name, data, log_ns, pub_ns in read_bag(path, wanted, publish_time=True):
-        stages = [(team, st) for (team, name), st in stage_of.items() if name == topic]
-        if stages:
+        if topic in stages_of:
             ns = header_stamp_ns(data)
-            for team, st in stages:
-                if ns is not None:
+            if ns is not None:
+                for team, st in stages_of[topic]:
                     written[team].setdefault(st, {}).setdefault(ns, pub_ns)
             if topic not in TRUTH:
                 continue
@@ -88,14 +90,12 @@ def stage_latency(d: dict) -> tuple[str, dict]:
         return "", {}
     zero = next((g for g in reversed(d["games"]) if "monotonic_at_sim_zero" in g), None)
     if zero is not None:
-        z, rtf = float(zero["monotonic_at_sim_zero"]), float(zero.get("real_time_factor", 1.0))
-        return "exposure", latency.stage_latencies(
-            written, lambda ns: latency.exposure_ns(ns, z, rtf, d["clock_offset_ns"]))
-    base = written.get("camera")
-    if not base:
+        exposure = (float(zero["monotonic_at_sim_zero"]), float(zero.get("real_time_factor", 1.0)),
+                    d["clock_offset_ns"])
+        return "exposure", latency.camera_latencies(written, exposure)
+    if not written.get("camera"):
         return "", {}
-    return "publication", latency.stage_latencies(
-        {st: v for st, v in written.items() if st != "camera"}, base.get)
+    return "publication", latency.camera_latencies(written)
 
 
 def goals(games) -> list[tuple[float, str]]:
