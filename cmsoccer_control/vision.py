@@ -8,9 +8,11 @@ team-colour dot at every robot's centre; our robots also carry an id-coloured
 bar BAR_OFFSET ahead of the centre, its long axis perpendicular to the
 heading; the ball is orange; floor white, walls grey, robot tops black.
 
-Pipeline of `detect` (2-4 ms per 480x270 frame on this 2-core machine, of
-which ~0.5 ms per robot of ours is the marker fit of step 6; see
-test/test_vision.py for the measurement):
+Pipeline of `detect` (~2.5 ms per 480x270 frame with five robots of ours on
+this 2-core machine, of which ~0.3 ms per robot is the marker fit of step 6;
+see test/test_vision.py for the measurement). `detect(refine=False)` stops
+before step 6 (~1 ms) and `refine_ours` runs it, so that the vision node can
+publish the opponents and the ball first:
 
 1. Prefilter: a pixel is a marker candidate if its saturation
    max(r,g,b) - min(r,g,b) >= `min_saturation`. White floor, grey walls and
@@ -53,7 +55,7 @@ from __future__ import annotations
 import array
 import functools
 import math
-from dataclasses import dataclass, field as dc_field, fields
+from dataclasses import dataclass, field as dc_field, fields, replace
 from typing import Mapping, Optional
 
 import numpy as np
@@ -69,6 +71,7 @@ __all__ = [
     "classify_pixels",
     "find_blobs",
     "detect",
+    "refine_ours",
     "TrackState",
     "Tracker",
 ]
@@ -140,7 +143,7 @@ class VisionParams:
     bar_width: float = 0.018              # along the heading (markers.BAR_WIDTH)
     fit_markers: bool = True              # refine our poses by fitting the marker model to the pixels
     fit_phi_range: float = 4.0            # deg, +- around the centroid/axis heading
-    fit_phi_step: float = 0.25            # deg
+    fit_phi_step: float = 0.5             # deg (0.25 gave the same accuracy, 0.5 ms slower per frame)
     fit_shift_range: float = 0.00175      # m, +- around the dot centroid
     fit_shift_step: float = 0.00025       # m
     fit_beta: float = 3.0                 # posterior exp(-beta * mismatched pixels)
@@ -402,6 +405,16 @@ class Detections:
     ball: Optional[tuple[float, float]] = None
     unpaired: list[tuple[float, float]] = dc_field(default_factory=list)  # our dots without a bar
     counts: dict[str, int] = dc_field(default_factory=dict)    # debug counters
+    # detect(refine=False): per id the marker fit still to run (see refine_ours); empty once refined
+    pending: dict[int, "_PendingFit"] = dc_field(default_factory=dict, repr=False)
+
+
+@dataclass(frozen=True)
+class _PendingFit:
+    plane: "_Plane"
+    dot_uv: tuple[np.ndarray, np.ndarray]
+    bar_uv: tuple[np.ndarray, np.ndarray]
+    max_mismatch: float      # pixels: fit_max_mismatch x (dot + bar area)
 
 
 class _Plane:
@@ -529,8 +542,14 @@ class _MarkerFit:
 
 
 def detect(rgb: np.ndarray, camera: CameraModel, params: VisionParams = VisionParams(),
-           our_team: str = "yellow") -> Detections:
-    """Robots and ball in one overhead frame (see the module docstring)."""
+           our_team: str = "yellow", refine: bool = True) -> Detections:
+    """Robots and ball in one overhead frame (see the module docstring).
+
+    refine False leaves out the marker fit (step 6, about two thirds of the
+    time): our poses are the centroid/axis start poses and `pending` holds
+    the fits, which `refine_ours` runs. The vision node publishes the
+    opponents and the ball in between, so their readers work while our
+    poses are fitted."""
     if our_team not in TEAMS:
         raise ValueError(f"our_team must be one of {TEAMS}, got {our_team!r}")
     p = params
@@ -553,6 +572,7 @@ def detect(rgb: np.ndarray, camera: CameraModel, params: VisionParams = VisionPa
     # Pair our dots with bars: globally nearest admissible pairs first.
     ours: dict[int, Pose2D] = {}
     quality: dict[int, float] = {}
+    pending: dict[int, _PendingFit] = {}
     paired_dots = np.zeros(len(dots), bool)
     dup = 0
     if len(dots) and len(bars):
@@ -584,21 +604,16 @@ def detect(rgb: np.ndarray, camera: CameraModel, params: VisionParams = VisionPa
                 s = (1 - w) * math.sin(phi) + w * math.sin(phi_ax)
                 co = (1 - w) * math.cos(phi) + w * math.cos(phi_ax)
                 phi = math.atan2(s, co)
-            x, y = float(c[0]), float(c[1])
-            if p.fit_markers:
-                fit = _MarkerFit(robot_plane, p, blobs.pixels_of(dots[i]), blobs.pixels_of(bars[j]), x, y, phi)
-                fx, fy, fphi, miss = fit.estimate()
-                # Accept unless the model explains the pixels badly (a marker cut by occlusion).
-                if miss <= p.fit_max_mismatch * (blobs.area[dots[i]] + blobs.area[bars[j]]):
-                    x, y, phi = fx, fy, fphi
-            phi = math.remainder(phi, 2.0 * math.pi)
             q = abs(dist[i, j] - p.bar_offset)
             if rid in ours:  # the same id twice: keep the pair nearer the nominal offset
                 dup += 1
                 if q >= quality[rid]:
                     continue
-            ours[rid] = Pose2D(x, y, phi)
+            ours[rid] = Pose2D(float(c[0]), float(c[1]), math.remainder(phi, 2.0 * math.pi))
             quality[rid] = q
+            if p.fit_markers:
+                pending[rid] = _PendingFit(robot_plane, blobs.pixels_of(dots[i]), blobs.pixels_of(bars[j]),
+                                           p.fit_max_mismatch * (blobs.area[dots[i]] + blobs.area[bars[j]]))
 
     ball = None
     if len(balls):
@@ -620,13 +635,31 @@ def detect(rgb: np.ndarray, camera: CameraModel, params: VisionParams = VisionPa
         "unpaired_dots": int((~paired_dots).sum()),
         "duplicate_ids": dup,
     }
-    return Detections(
+    det = Detections(
         ours=dict(sorted(ours.items())),
         opponents=[(float(x), float(y)) for x, y in opp_xy],
         ball=ball,
         unpaired=[(float(x), float(y)) for x, y in dot_xy[~paired_dots]],
         counts=counts,
+        pending=dict(sorted(pending.items())),
     )
+    return refine_ours(det, params) if refine else det
+
+
+def refine_ours(det: Detections, params: VisionParams = VisionParams()) -> Detections:
+    """Step 6 for the poses `detect(refine=False)` left pending: each fit that
+    explains its pixels well enough (mismatch <= fit_max_mismatch x the
+    marker's area; a marker cut by occlusion does not) replaces the start pose."""
+    if not det.pending:
+        return det
+    ours = dict(det.ours)
+    for rid, fit in det.pending.items():
+        start = ours[rid]
+        fx, fy, fphi, miss = _MarkerFit(fit.plane, params, fit.dot_uv, fit.bar_uv,
+                                        start.x, start.y, start.phi).estimate()
+        if miss <= fit.max_mismatch:
+            ours[rid] = Pose2D(fx, fy, math.remainder(fphi, 2.0 * math.pi))
+    return replace(det, ours=ours, pending={})
 
 
 # ------------------------------------------------------------------------------------------------
@@ -671,12 +704,22 @@ class Tracker:
         self._opp: list[Optional[tuple[float, float, float]]] = [None] * self.n_opponents  # (x, y, t)
 
     def update(self, det: Detections, t: float) -> TrackState:
+        """Both halves of one frame (update_opponents, then update_ours)."""
+        opps, opp_age = self.update_opponents(det, t)
+        ours, ages = self.update_ours(det, t)
+        return TrackState(float(t), ours, ages, opps, opp_age, det.ball)
+
+    def _begin(self, t: float) -> float:
         t = float(t)
         if self.t is not None and t < self.t:
             self.reset()
         self.t = t
-        coast = self.params.max_coast
+        return t
 
+    def update_ours(self, det: Detections, t: float) -> tuple[dict[int, Pose2D], dict[int, float]]:
+        """Our robots of the frame at t: (pose per id, age per id)."""
+        t = self._begin(t)
+        coast = self.params.max_coast
         ours, ages = {}, {}
         for rid in range(self.n_ours):
             pose = det.ours.get(rid)
@@ -690,7 +733,13 @@ class Tracker:
             else:
                 del self._ours[rid]
                 ours[rid], ages[rid] = UNSEEN, math.inf
+        return ours, ages
 
+    def update_opponents(self, det: Detections, t: float) -> tuple[list[tuple[float, float]], list[float]]:
+        """The opponents of the frame at t: (position per slot, age per slot); independent of our robots,
+        so it can run before their marker fit."""
+        t = self._begin(t)
+        coast = self.params.max_coast
         # Opponents: expire old slots, then gated nearest-neighbour association.
         for s, tr in enumerate(self._opp):
             if tr is not None and t - tr[2] > coast + 1e-9:
@@ -722,4 +771,4 @@ class Tracker:
             self._opp[free[0]] = (float(pts[j, 0]), float(pts[j, 1]), t)
         opps = [(tr[0], tr[1]) if tr is not None else (NAN, NAN) for tr in self._opp]
         opp_age = [t - tr[2] if tr is not None else math.inf for tr in self._opp]
-        return TrackState(t, ours, ages, opps, opp_age, det.ball)
+        return opps, opp_age

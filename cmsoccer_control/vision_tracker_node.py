@@ -15,7 +15,7 @@ import numpy as np
 from geometry_msgs.msg import Point, Pose, PoseArray, PointStamped
 from rclpy.node import Node
 
-from cmsoccer_control.vision import Tracker, VisionParams, detect
+from cmsoccer_control.vision import Tracker, VisionParams, detect, refine_ours
 from cmsoccer_msgs_py import convert, topics
 from cmsoccer_msgs_py.field import TEAMS, other_team
 from cmsoccer_msgs_py.logonce import OncePerKind
@@ -120,15 +120,17 @@ class VisionTrackerNode(Node):
                               f"{self.camera.width}x{self.camera.height}")
         t0 = time.perf_counter()
         ns = convert.ns_from_stamp(msg.header.stamp)
-        state = self.tracker.update(detect(rgb, self.camera, self.params, self.team), ns / NS)
-        self.ms.append((time.perf_counter() - t0) * 1e3)
-        self.frames += 1
-        if state.ball is not None and np.all(np.isfinite(state.ball)):
-            ball = PointStamped(header=msg.header)
-            ball.point = Point(x=float(state.ball[0]), y=float(state.ball[1]), z=0.0)
-            self.pub_ball.publish(ball)
+        t = ns / NS
+        # Ball and opponents first, before our robots' marker fit (two thirds of the time): the ball
+        # filter and the controllers' obstacle tracks work on them while the fit runs.
+        det = detect(rgb, self.camera, self.params, self.team, refine=False)
+        ball = det.ball
+        if ball is not None and np.all(np.isfinite(ball)):
+            out = PointStamped(header=msg.header)
+            out.point = Point(x=float(ball[0]), y=float(ball[1]), z=0.0)
+            self.pub_ball.publish(out)
         opp = PoseArray(header=msg.header)
-        for x, y in state.opponents:
+        for x, y in self.tracker.update_opponents(det, t)[0]:
             if np.isfinite(x) and np.isfinite(y):
                 pose = Pose()
                 pose.position.x, pose.position.y = float(x), float(y)
@@ -136,9 +138,12 @@ class VisionTrackerNode(Node):
                 opp.poses.append(pose)
         self.pub_opp.publish(opp)
         # Our team last: it is the frame tick of the ball filter and the controllers.
-        ours = convert.pose_array(ns, [state.ours[i] for i in sorted(state.ours)])
+        ours_now = self.tracker.update_ours(refine_ours(det, self.params), t)[0]
+        ours = convert.pose_array(ns, [ours_now[i] for i in sorted(ours_now)])
         ours.header = msg.header
         self.pub_ours.publish(ours)
+        self.ms.append((time.perf_counter() - t0) * 1e3)
+        self.frames += 1
         if self.frames % 300 == 0:
             self.get_logger().info(f"{self.frames} frames, vision {np.median(self.ms[-300:]):.2f} ms median")
 

@@ -72,7 +72,7 @@
     # marker fit: +- heading search range, deg [0.0, 45.0]
     fit_phi_range: 4.0
     # marker fit: heading step, deg [0.01, 10.0]
-    fit_phi_step: 0.25
+    fit_phi_step: 0.5
     # marker fit: +- position search range, m [0.0, 0.05]
     fit_shift_range: 0.00175
     # marker fit: position step, m [1e-05, 0.01]

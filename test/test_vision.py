@@ -15,7 +15,7 @@ import pytest
 import yaml
 
 from cmsoccer_control.vision import (Detections, Tracker, VisionParams, _components, detect,
-                                     find_blobs)
+                                     find_blobs, refine_ours)
 from cmsoccer_msgs_py.field import (BALL_RADIUS, HALF_LENGTH, HALF_WIDTH, ROBOT_RADIUS,
                                     ROBOTS_PER_TEAM, wrap_angle)
 from cmsoccer_msgs_py.types import Pose2D
@@ -233,6 +233,31 @@ def test_duplicate_id_keeps_one(world, camera):
     det = detect(img, camera)
     assert list(det.ours) == [0] and det.counts["duplicate_ids"] == 1
     assert det.counts["our_dots"] == 2 and det.counts["bars"] == 2
+
+
+def test_refine_later_equals_detect(world, camera):
+    """detect(refine=False) then refine_ours gives detect()'s poses exactly, the opponents and the
+    ball already before the fit; the tracker's two halves give update()'s state."""
+    rng = np.random.default_rng(4)
+    whole, split = Tracker(), Tracker()
+    for k in range(8):
+        place_scene(world, rng)
+        img = world.render()
+        full = detect(img, camera)
+        early = detect(img, camera, refine=False)
+        assert not full.pending and sorted(early.pending) == sorted(early.ours) == list(range(ROBOTS_PER_TEAM))
+        assert early.opponents == full.opponents and early.ball == full.ball and early.counts == full.counts
+        late = refine_ours(early)
+        assert late.ours == full.ours and not late.pending
+        assert any(early.ours[i] != full.ours[i] for i in full.ours)  # the fit did move the start poses
+        t = 0.1 * k
+        state = whole.update(full, t)
+        opps, opp_age = split.update_opponents(early, t)
+        ours, ages = split.update_ours(late, t)
+        assert (opps, opp_age, ours, ages) == (state.opponents, state.opponents_age, state.ours, state.ours_age)
+    # without the fit nothing is pending: detect(refine=False) is the whole of fit_markers=False
+    off = VisionParams(fit_markers=False)
+    assert detect(img, camera, off, refine=False) == detect(img, camera, off)
 
 
 def test_detect_time(world, camera):
