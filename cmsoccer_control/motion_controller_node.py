@@ -9,7 +9,6 @@ control law is cmsoccer_control.motion.control_step.
 """
 from __future__ import annotations
 
-import math
 
 import numpy as np
 from geometry_msgs.msg import TwistStamped
@@ -82,6 +81,7 @@ class MotionControllerNode(Node):
         self.rejections = OncePerKind(self.get_logger())
         self.frame_rx_ns = None    # clock time the newest /vision frame arrived
         self.pub = self.create_publisher(TwistStamped, "cmd_vel", topics.STATE_QOS)
+        self._cmd = TwistStamped(header=convert.header(0, "base_link"))
         self.create_subscription(topics.robot_target(p.team, p.robot_id).type, "target", self.on_target,
                                  topics.STATE_QOS)
         ours, theirs = topics.vision_team(p.team), topics.vision_team(other_team(p.team))
@@ -108,9 +108,8 @@ class MotionControllerNode(Node):
         return ns, pts, obstacle_velocities(prev[1], prev[2], pts, dt)
 
     def on_opponents(self, msg) -> None:
-        pts = [(p.position.x, p.position.y) for p in msg.poses]
-        pts = np.array([q for q in pts if all(map(math.isfinite, q))]).reshape(-1, 2)
-        self.opponents = self._track(self.opponents, convert.ns_from_stamp(msg.header.stamp), pts)
+        self.opponents = self._track(self.opponents, convert.ns_from_stamp(msg.header.stamp),
+                                     convert.positions(msg.poses))
 
     def on_watchdog(self) -> None:
         """No /vision frame for vision_timeout: publish one stop (stamped with the clock)."""
@@ -123,14 +122,12 @@ class MotionControllerNode(Node):
         """One camera frame: compute and publish this robot's command, stamped with the frame."""
         ns = convert.ns_from_stamp(msg.header.stamp)
         self.frame_rx_ns = self.get_clock().now().nanoseconds
-        poses = convert.poses_from_array(msg)
-        if len(poses) <= self.p.robot_id:
-            self._stop(ns, f"/vision/{self.p.team} has {len(poses)} poses, no robot {self.p.robot_id}")
+        poses, rid = msg.poses, self.p.robot_id
+        if len(poses) <= rid:
+            self._stop(ns, f"/vision/{self.p.team} has {len(poses)} poses, no robot {rid}")
             return
-        me = poses[self.p.robot_id]
-        mates = [(q.x, q.y) for i, q in enumerate(poses) if i != self.p.robot_id and q.valid]
-        mates = np.array(mates).reshape(-1, 2)
-        self.mates = self._track(self.mates, ns, mates)
+        me = convert.pose2d(poses[rid])  # only this robot's heading is needed: teammates are obstacles
+        self.mates = self._track(self.mates, ns, convert.positions(poses, skip=rid))
         if me.valid:
             self.last_seen_ns = ns
         elif self.last_seen_ns is None or ns - self.last_seen_ns > self.p.vision_timeout * NS:
@@ -168,8 +165,11 @@ class MotionControllerNode(Node):
         self._publish(ns, out.v_l, out.v_r)
 
     def _publish(self, ns: int, v_l: float, v_r: float) -> None:
+        # One message object, refilled: publish() serialises it at once, and building a new
+        # TwistStamped (five message objects) was a tenth of the callback.
         v, w = twist_from_wheels(v_l, v_r, self.p.wheel_base)
-        msg = TwistStamped(header=convert.header(ns, "base_link"))
+        msg = self._cmd
+        msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(int(ns), NS)
         msg.twist.linear.x, msg.twist.angular.z = float(v), float(w)
         self.pub.publish(msg)
 

@@ -8,7 +8,6 @@ flapping), and publishes every robot's target and /team/decision.
 """
 from __future__ import annotations
 
-import math
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
@@ -107,8 +106,7 @@ class TeamNode(Node):
             self.prediction = (convert.ns_from_stamp(msg.header.stamp), pts)
 
     def on_opponents(self, msg) -> None:
-        pts = [(p.position.x, p.position.y) for p in msg.poses]
-        self.opponents = np.array([q for q in pts if all(map(math.isfinite, q))], dtype=float).reshape(-1, 2)
+        self.opponents = convert.positions(msg.poses)
 
     # --- one frame ------------------------------------------------------------------------------
     def ball_path(self, ns: int) -> np.ndarray | None:

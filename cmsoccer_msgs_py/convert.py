@@ -73,6 +73,13 @@ def poses_from_array(msg: PoseArray) -> list[Pose2D]:
     return [pose2d(p) for p in msg.poses]
 
 
+def positions(poses, skip: int | None = None) -> np.ndarray:
+    """(N, 2) positions of the poses (geometry_msgs/Pose) with a finite x and y, in order,
+    leaving out index `skip`: obstacles need no heading, so no quaternion is converted."""
+    pts = [(q.position.x, q.position.y) for i, q in enumerate(poses) if i != skip]
+    return np.array([q for q in pts if math.isfinite(q[0]) and math.isfinite(q[1])], dtype=float).reshape(-1, 2)
+
+
 def odometry_from_ball(ns: int, b: BallState, child_frame_id: str = "ball") -> Odometry:
     m = Odometry(header=header(ns), child_frame_id=child_frame_id)
     m.pose.pose.position = Point(x=float(b.x), y=float(b.y), z=0.0)

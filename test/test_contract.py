@@ -92,6 +92,17 @@ def test_unseen_pose_is_nan_both_ways():
     assert p.valid and math.isclose(p.phi, 2.5)
 
 
+def test_positions_of_poses():
+    """Obstacle positions: finite x, y in order, one index left out, no heading needed."""
+    nan = float("nan")
+    msg = convert.pose_array(0, [Pose2D(0.1, 0.2, 0.3), Pose2D(nan, nan, nan), Pose2D(-1.0, 0.5, 2.0),
+                                 Pose2D(0.7, -0.4, -1.0)])
+    assert convert.positions(msg.poses).tolist() == [[0.1, 0.2], [-1.0, 0.5], [0.7, -0.4]]
+    assert convert.positions(msg.poses, skip=2).tolist() == [[0.1, 0.2], [0.7, -0.4]]
+    assert convert.positions([]).shape == (0, 2)
+    assert convert.positions(msg.poses[1:2]).shape == (0, 2)
+
+
 def test_stamps_round_trip():
     for ns in (0, 1, 999_999_999, 1_000_000_000, 123_456_789_012):
         assert convert.ns_from_stamp(convert.stamp_from_ns(ns)) == ns
