@@ -185,6 +185,21 @@ def _one(args) -> dict:
     return r
 
 
+def rows_from_output(paths, duration: float) -> tuple[list, list]:
+    """The per-match rows an earlier run printed (its first table), and the scores in them as results."""
+    rows, results = [], []
+    for path in paths:
+        for line in open(path).read().splitlines():
+            cells = [c.strip() for c in line.strip().strip("|").split("|")]
+            if len(cells) == 12 and cells[1].isdigit():
+                rows.append(cells)
+                results.append(dict(selector=cells[0], seed=int(cells[1]), duration=duration,
+                                    score={"yellow": int(cells[2]), "blue": int(cells[3])}))
+    if not results:
+        raise SystemExit(f"no per-match rows in {', '.join(paths)}")
+    return rows, results
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--minutes", type=float, default=10.0)
@@ -194,6 +209,8 @@ def main():
     ap.add_argument("--opponent", default="mix")
     ap.add_argument("--plot-goals", default="", help="PNG path: the seconds before the first goals")
     ap.add_argument("--png", default="", help="bar chart of the totals (e.g. docs/img/bench_quick_match.png)")
+    ap.add_argument("--from-output", nargs="*", default=[], metavar="FILE",
+                    help="play nothing: the totals (and --png) from the per-match tables these earlier runs printed")
     ap.add_argument("--team", nargs="*", default=[], help="TeamParams overrides k=v")
     ap.add_argument("--prob", nargs="*", default=[], help="ProbabilityParams overrides k=v")
     ap.add_argument("--ctrl", nargs="*", default=[], help="ControlParams overrides k=v")
@@ -205,19 +222,25 @@ def main():
     if set(team_kw) - known:
         raise SystemExit(f"unknown --team keys {sorted(set(team_kw) - known)}; known {sorted(known)}")
     seeds, sels = seed_list(a.seeds), a.selectors.split(",")
-    jobs = [(sel, a.minutes * 60, seed, team_kw, a.opponent, ctrl_kw, prob_kw, a.plot_goals)
-            for sel in sels for seed in seeds]
-    if a.jobs > 1:
-        with ProcessPoolExecutor(a.jobs) as pool:
-            results = list(pool.map(_one, jobs))
+    if a.from_output:
+        rows, results = rows_from_output(a.from_output, a.minutes * 60)
+        sels = list(dict.fromkeys(r["selector"] for r in results))
+        seeds = sorted({r["seed"] for r in results})
     else:
-        results = [_one(j) for j in jobs]
-    rows, totals = [], []
-    for r in results:
-        st, gf, ga = r["stats"], r["score"]["yellow"], r["score"]["blue"]
-        rows.append([r["selector"], r["seed"], gf, ga, f"{(gf - ga) * 600 / r['duration']:+.1f}",
-                     st.passes["yellow"], st.passes_completed["yellow"], st.shots["yellow"], st.shots["blue"],
-                     f"{st.possession['yellow']:.0%}", f"{st.possession['blue']:.0%}", f"{r['wall']:.0f}"])
+        jobs = [(sel, a.minutes * 60, seed, team_kw, a.opponent, ctrl_kw, prob_kw, a.plot_goals)
+                for sel in sels for seed in seeds]
+        if a.jobs > 1:
+            with ProcessPoolExecutor(a.jobs) as pool:
+                results = list(pool.map(_one, jobs))
+        else:
+            results = [_one(j) for j in jobs]
+        rows = []
+        for r in results:
+            st, gf, ga = r["stats"], r["score"]["yellow"], r["score"]["blue"]
+            rows.append([r["selector"], r["seed"], gf, ga, f"{(gf - ga) * 600 / r['duration']:+.1f}",
+                         st.passes["yellow"], st.passes_completed["yellow"], st.shots["yellow"], st.shots["blue"],
+                         f"{st.possession['yellow']:.0%}", f"{st.possession['blue']:.0%}", f"{r['wall']:.0f}"])
+    totals = []
     for sel in sels:
         mine = [r for r in results if r["selector"] == sel]
         diffs = [(r["score"]["yellow"] - r["score"]["blue"]) * 600 / r["duration"] for r in mine]

@@ -56,7 +56,7 @@ class TeamParams:
     goalie_id: int = 0
     pass_lead: float = 0.05
     horizon: float = 2.0
-    pressers: int = 1
+    pressers: int = 2
     clear_radius: float = 0.5
     area_depth: float = 0.25
     area_half_width: float = 0.45
