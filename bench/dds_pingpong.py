@@ -91,7 +91,7 @@ def main() -> None:
     a = ap.parse_args()
     if a.role:
         return _node_main(a.role, a.n, a.seconds)
-    domain = int(os.environ.get("ROS_DOMAIN_ID", 100 + os.getpid() % 100))
+    domain = int(os.environ.get("ROS_DOMAIN_ID") or 1 + os.getpid() % 100)  # 0..101 is safe on Linux
     rows, base = [], None
     load = " ".join(open("/proc/loadavg").read().split()[:3])
     for k, transport in enumerate(a.transports.split(",")):

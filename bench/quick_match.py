@@ -3,6 +3,7 @@
     python bench/quick_match.py [--minutes 10] [--seeds 1-16] [--jobs 2] [--selectors paper,always_shoot,pass_nearest]
                                 [--team k=v ...] [--prob k=v ...] [--ctrl k=v ...] [--opponent mix]
                                 [--png docs/img/bench_quick_match.png] [--plot-goals /tmp/goals.png]
+    python bench/quick_match.py --from-output RUN.txt [RUN2.txt ...] [--png ...]
 
 The same pybullet world, referee, scripted opponent and pure functions as the
 graph (team_plan.plan_frame, motion.control_step, ball_filter.predict_trajectory),
@@ -12,13 +13,16 @@ physics steps (17 ms) later and, as through the 20 Hz radio, only 2 frames in 3
 send new ones. Its figures are for choosing team-play changes quickly; the
 whole graph is bench/match.py's. One match is chaotic (a different choice in
 one frame gives a different match): read the mean goal difference over many
-seeds and its standard error, which the last table prints.
+seeds and its standard error, which the last table prints. --from-output
+plays nothing: it reads the per-match tables that earlier runs printed
+(saved output) and prints their totals and chart together.
 """
 from __future__ import annotations
 
 import argparse
 import dataclasses
 import math
+import re
 import statistics
 import time
 from concurrent.futures import ProcessPoolExecutor
@@ -185,19 +189,34 @@ def _one(args) -> dict:
     return r
 
 
-def rows_from_output(paths, duration: float) -> tuple[list, list]:
-    """The per-match rows an earlier run printed (its first table), and the scores in them as results."""
-    rows, results = [], []
+def rows_from_output(paths) -> tuple[list, list, float]:
+    """The per-match rows earlier runs printed (their first table), the scores in them as results,
+    and the match length (s) they state; files of different match lengths, or the same
+    (selector, seed) twice, are refused."""
+    rows, results, minutes = [], [], set()
     for path in paths:
-        for line in open(path).read().splitlines():
+        text = open(path).read()
+        m = re.search(r"^([0-9.]+) sim minutes per match", text, re.M)
+        if m is None:
+            raise SystemExit(f"{path}: no '... sim minutes per match' line (not a finished quick_match run)")
+        minutes.add(float(m.group(1)))
+        for line in text.splitlines():
             cells = [c.strip() for c in line.strip().strip("|").split("|")]
             if len(cells) == 12 and cells[1].isdigit():
                 rows.append(cells)
-                results.append(dict(selector=cells[0], seed=int(cells[1]), duration=duration,
+                results.append(dict(selector=cells[0], seed=int(cells[1]),
                                     score={"yellow": int(cells[2]), "blue": int(cells[3])}))
+    if len(minutes) != 1:
+        raise SystemExit(f"the files state different match lengths: {sorted(minutes)} min")
+    keys = [(r["selector"], r["seed"]) for r in results]
+    if len(set(keys)) != len(keys):
+        raise SystemExit("the same (selector, seed) appears twice in the files")
     if not results:
         raise SystemExit(f"no per-match rows in {', '.join(paths)}")
-    return rows, results
+    duration = minutes.pop() * 60.0
+    for r in results:
+        r["duration"] = duration
+    return rows, results, duration
 
 
 def main():
@@ -209,7 +228,7 @@ def main():
     ap.add_argument("--opponent", default="mix")
     ap.add_argument("--plot-goals", default="", help="PNG path: the seconds before the first goals")
     ap.add_argument("--png", default="", help="bar chart of the totals (e.g. docs/img/bench_quick_match.png)")
-    ap.add_argument("--from-output", nargs="*", default=[], metavar="FILE",
+    ap.add_argument("--from-output", nargs="+", default=[], metavar="FILE",
                     help="play nothing: the totals (and --png) from the per-match tables these earlier runs printed")
     ap.add_argument("--team", nargs="*", default=[], help="TeamParams overrides k=v")
     ap.add_argument("--prob", nargs="*", default=[], help="ProbabilityParams overrides k=v")
@@ -223,7 +242,8 @@ def main():
         raise SystemExit(f"unknown --team keys {sorted(set(team_kw) - known)}; known {sorted(known)}")
     seeds, sels = seed_list(a.seeds), a.selectors.split(",")
     if a.from_output:
-        rows, results = rows_from_output(a.from_output, a.minutes * 60)
+        rows, results, duration = rows_from_output(a.from_output)
+        a.minutes = duration / 60.0
         sels = list(dict.fromkeys(r["selector"] for r in results))
         seeds = sorted({r["seed"] for r in results})
     else:

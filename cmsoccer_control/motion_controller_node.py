@@ -9,7 +9,6 @@ control law is cmsoccer_control.motion.control_step.
 """
 from __future__ import annotations
 
-
 import numpy as np
 from geometry_msgs.msg import TwistStamped
 from rclpy.node import Node

@@ -8,7 +8,6 @@ flapping), and publishes every robot's target and /team/decision.
 """
 from __future__ import annotations
 
-
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
 from nav_msgs.msg import Path

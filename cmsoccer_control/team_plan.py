@@ -16,7 +16,7 @@ leaves open, see `roles`):
    supporters get positions, handed out by least total distance.
 
 Beyond the paper (each a TeamParams field, 0/False = off; bench/quick_match.py
-measured each over 16 seeded matches, README "Team play"): `pressers` more
+measured each over 16 to 96 seeded matches, README "Team play"): `pressers` more
 robots go for the ball with theta* of the shot; within `clear_radius` of our
 goal theta* points straight away from our goal; a ball in our defense area
 (`area_depth` x 2 `area_half_width`) is the goalie's, the field players wait

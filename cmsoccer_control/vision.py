@@ -406,7 +406,7 @@ class Detections:
     unpaired: list[tuple[float, float]] = dc_field(default_factory=list)  # our dots without a bar
     counts: dict[str, int] = dc_field(default_factory=dict)    # debug counters
     # detect(refine=False): per id the marker fit still to run (see refine_ours); empty once refined
-    pending: dict[int, "_PendingFit"] = dc_field(default_factory=dict, repr=False)
+    pending: dict[int, "_PendingFit"] = dc_field(default_factory=dict, repr=False, compare=False)
 
 
 @dataclass(frozen=True)
@@ -646,10 +646,12 @@ def detect(rgb: np.ndarray, camera: CameraModel, params: VisionParams = VisionPa
     return refine_ours(det, params) if refine else det
 
 
-def refine_ours(det: Detections, params: VisionParams = VisionParams()) -> Detections:
+def refine_ours(det: Detections, params: VisionParams) -> Detections:
     """Step 6 for the poses `detect(refine=False)` left pending: each fit that
     explains its pixels well enough (mismatch <= fit_max_mismatch x the
-    marker's area; a marker cut by occlusion does not) replaces the start pose."""
+    marker's area; a marker cut by occlusion does not) replaces the start pose.
+    params: the ones `detect` was given (no default, so that the fit grid and
+    the mismatch limit cannot come from two different parameter sets)."""
     if not det.pending:
         return det
     ours = dict(det.ours)

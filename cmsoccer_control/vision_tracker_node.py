@@ -145,7 +145,8 @@ class VisionTrackerNode(Node):
         self.ms.append((time.perf_counter() - t0) * 1e3)
         self.frames += 1
         if self.frames % 300 == 0:
-            self.get_logger().info(f"{self.frames} frames, vision {np.median(self.ms[-300:]):.2f} ms median")
+            self.get_logger().info(f"{self.frames} frames, vision {np.median(self.ms[-300:]):.2f} ms median "
+                                   "(detect, track, publish)")
 
     def _skip(self, kind: str, why: str) -> None:
         self.skipped += 1

@@ -247,7 +247,7 @@ def test_refine_later_equals_detect(world, camera):
         early = detect(img, camera, refine=False)
         assert not full.pending and sorted(early.pending) == sorted(early.ours) == list(range(ROBOTS_PER_TEAM))
         assert early.opponents == full.opponents and early.ball == full.ball and early.counts == full.counts
-        late = refine_ours(early)
+        late = refine_ours(early, VisionParams())
         assert late.ours == full.ours and not late.pending
         assert any(early.ours[i] != full.ours[i] for i in full.ours)  # the fit did move the start poses
         t = 0.1 * k
