@@ -168,7 +168,7 @@ class MotionControllerNode(Node):
         # TwistStamped (five message objects) was a tenth of the callback.
         v, w = twist_from_wheels(v_l, v_r, self.p.wheel_base)
         msg = self._cmd
-        msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(int(ns), NS)
+        msg.header.stamp = convert.stamp_from_ns(ns)
         msg.twist.linear.x, msg.twist.angular.z = float(v), float(w)
         self.pub.publish(msg)
 
