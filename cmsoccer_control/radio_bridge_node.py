@@ -10,7 +10,7 @@ gets a stop in the next packet, so the stop leaves within `watchdog` of its
 last command; ages are compared between stamps (the command's camera frame
 against the frame being answered), never against /clock, which in real time
 runs ahead of the frames by the whole vision + controller latency. With no
-frames at all (no frame tick received for `watchdog` - 1/rate of sim time), a
+frames at all (no frame tick nor command received for `watchdog` - 1/rate of sim time), a
 sim-time timer sends the stop; it also waits for that much wall time, so that
 a burst of /clock (a real-time sim catching up several frames at once) does
 not stop robots whose frames are merely still in the vision tracker.
@@ -90,6 +90,7 @@ class RadioBridgeNode(Node):
             self.stats["out_of_order"] += 1
             return
         self.latest[robot_id] = Latest(ns, v_l, v_r)
+        self._frames_seen()  # a command answers a frame: frames flow even if the tick is not here (yet)
         if ns <= self.last_finished_ns:  # its frame was already answered: used from the next one
             self.stats["late"] += 1
             return
@@ -99,8 +100,7 @@ class RadioBridgeNode(Node):
 
     def on_tick(self, msg) -> None:
         ns = convert.ns_from_stamp(msg.header.stamp)
-        self.last_tick_rx_ns = self.get_clock().now().nanoseconds
-        self.last_tick_rx_wall = time.monotonic()
+        self._frames_seen()
         if ns <= self.last_finished_ns:
             return
         expected = live_robots(self.latest, ns, self.watchdog_ns)
@@ -124,6 +124,14 @@ class RadioBridgeNode(Node):
             self.send(ns, (), ack_only=True)
 
     # --- watchdog without frames ----------------------------------------------------------------
+    def _frames_seen(self) -> None:
+        # A frame tick or a controller's command. Commands count too: a restarted vision tracker's
+        # publisher is discovered by each subscriber on its own, and the bridge's tick subscription may
+        # match it frames after the controllers', which then already drive again (the no-frames stop
+        # stopped all five robots then, 1 run in 3 of test_faults' vision restart).
+        self.last_tick_rx_ns = self.get_clock().now().nanoseconds
+        self.last_tick_rx_wall = time.monotonic()
+
     def on_watchdog_timer(self) -> None:
         # Only when the frames stopped: while they flow, each packet's own frame stamp judges the
         # commands (comparing them with /clock instead stopped healthy robots in real time, where the
