@@ -85,9 +85,10 @@ def controller(ctx, i):
                                 parameter_overrides=ST + [Parameter("robot_id", value=i)])
 
 
-def start_graph(executor, spin, ctx, lockstep_timeout=0.5):
+def start_graph(executor, spin, ctx, lockstep_timeout=0.5, opponent="mix"):
     sim = SimNode(context=ctx, parameter_overrides=[Parameter("clock", value="lockstep"), Parameter("seed", value=1),
                                                     Parameter("start_delay", value=0.05),
+                                                    Parameter("opponent", value=opponent),
                                                     Parameter("lockstep_timeout", value=lockstep_timeout)])
     g = {"sim": sim, "vision": VisionTrackerNode(context=ctx, parameter_overrides=ST),
          "ball_filter": BallFilterNode(context=ctx, parameter_overrides=ST),
@@ -164,7 +165,9 @@ def test_killed_controller_is_stopped_by_the_watchdog_and_resumes_when_restarted
 
 def test_killed_vision_stops_every_robot_within_the_vision_timeout_and_play_resumes(executor, spin, ros_context):
     # With nothing answering the frames while vision is down, lockstep advances on its timeout: keep it short.
-    g = start_graph(executor, spin, ros_context, lockstep_timeout=0.05)
+    # Opponents stand still: a scripted chaser driving into a stopped robot pushes it at ~0.035 m/s, which the
+    # at-rest check (0.02 m/s) cannot tell from driving (it failed 3 runs in 5 so, depending on the match).
+    g = start_graph(executor, spin, ros_context, lockstep_timeout=0.05, opponent="static")
     probe = g["probe"]
     run_until(spin, g, 1.5)
     moving = [c.robot_id for c in probe.full()[-1].commands if max(abs(c.v_left), abs(c.v_right)) > MOVING]
@@ -183,13 +186,22 @@ def test_killed_vision_stops_every_robot_within_the_vision_timeout_and_play_resu
     for i in moving:
         assert probe.at_rest_by(i, stop.stamp_ns, stop.stamp_ns + NS // 2) is not None, i
 
+    # Play again: back to the default lockstep timeout, so that a wall-time stall of this one-thread executor
+    # (a loaded machine) cannot advance the sim past unanswered frames and let the watchdog stop robots.
+    g["sim"]._timeout_timer.timer_period_ns = round(0.5 * NS)
     g["vision"] = VisionTrackerNode(context=ros_context, parameter_overrides=ST)
     executor.add_node(g["vision"])
     t_restart = g["sim"].sim_ns
     assert spin(lambda: probe.frames[-1] > t_restart, timeout=60.0), "no frames from the restarted tracker"
     first = probe.frames[-1]
-    run_until(spin, g, first / NS + 1.5)
-    resumed = probe.full(after_ns=first)
+    # Each controller's subscription discovers the new tracker on its own (DDS), the probe's may be first:
+    # play has resumed once every controller has answered a frame of the new tracker.
+    assert spin(lambda: all(any(s > t_restart for s in probe.cmds[i]) for i in range(5)), timeout=60.0), \
+        "a controller never answered the restarted tracker"
+    answered = max(min(s for s in probe.cmds[i] if s > t_restart) for i in range(5))
+    assert answered - first <= NS // 2, (answered - first) / NS
+    run_until(spin, g, answered / NS + 1.5)
+    resumed = probe.full(after_ns=answered)
     assert resumed and all(own_command(probe, p, i) for p in resumed for i in range(5))
     assert sum(max(abs(c.v_left), abs(c.v_right)) > MOVING for c in resumed[-1].commands) >= 2
 
