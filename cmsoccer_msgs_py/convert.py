@@ -178,6 +178,40 @@ def path_from_poses(ns: int, poses, stamps_ns=None):
     return path
 
 
+def trajectory_knots(t, xyz, tol: float) -> np.ndarray:
+    """Indices of the fewest samples of f(t) that linear interpolation in t reproduces within `tol`.
+
+    t: (N,) increasing times (any unit); xyz: (N, 3) x, y (m) and unwrapped theta (rad). Douglas-Peucker
+    in time: a segment between two kept samples is split at its worst sample until every sample
+    inside it lies within `tol` of the segment's linear interpolation (in x-y distance, m, and in
+    theta, rad). The first and the last sample are always kept (so a trajectory stays one of at least
+    two poses: one pose means a stationary target). tol <= 0 keeps every sample. This is what a
+    trajectory target sends (the motion controller interpolates linearly between the poses it gets,
+    `resample_target`): a ball rolling straight or lying still needs 2 to a few poses instead of one per frame.
+    """
+    t = np.asarray(t, dtype=float)
+    xyz = np.asarray(xyz, dtype=float)
+    n = len(t)
+    if n <= 2 or tol <= 0.0:
+        return np.arange(n)
+    keep = [0, n - 1]
+    stack = [(0, n - 1)]
+    scale = np.array([1.0, 1.0, 0.0])  # x-y distance squared, theta apart
+    while stack:
+        i, j = stack.pop()
+        if j - i < 2:
+            continue
+        u = ((t[i + 1:j] - t[i]) / (t[j] - t[i]))[:, None]
+        err = xyz[i + 1:j] - xyz[i] - u * (xyz[j] - xyz[i])
+        e = np.maximum((err * err) @ scale, err[:, 2] * err[:, 2])  # squared
+        k = int(np.argmax(e))
+        if e[k] > tol * tol:
+            m = i + 1 + k
+            keep.append(m)
+            stack += [(i, m), (m, j)]
+    return np.array(sorted(keep))
+
+
 def parse_target(msg):
     """A nav_msgs/Path target checked and read once: the stationary tuple (x*, y*, theta*)
     for one pose, else (stamps ns as an int64 array, (N, 3) array of x, y and unwrapped theta) for f(t).
