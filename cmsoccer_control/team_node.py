@@ -58,6 +58,8 @@ PARAMS = [
           "out (0 = off)", 0.0, 1.0),
     Param("area_half_width", 0.45, "half width of our defense area, m", 0.0, 0.76),
     Param("goalie_predict", True, "the goalie goes where the predicted ball path crosses its line"),
+    Param("target_tolerance", 0.001, "a trajectory target is sent as the fewest poses that linear interpolation "
+          "reproduces within this, m and rad (0 = one pose per frame)", 0.0, 0.05),
 ] + dataclass_params(ProbabilityParams(), PROB_DOCS)
 DESCRIPTION = "decision-theoretic action selection (Value = Pr / T_hat) and role targets for five robots"
 
@@ -133,8 +135,10 @@ class TeamNode(Node):
                                         self.selector)
         for i, target in plan.targets.items():
             if isinstance(target, np.ndarray):  # a trajectory f(k DT), stamped from this frame on
-                stamps = [ns + k * NS // 30 for k in range(len(target))]
-                self.pub_target[i].publish(convert.path_from_poses(ns, [tuple(r) for r in target], stamps))
+                # Only its knots: deserialising a 61-pose Path cost each controller 1.6 ms of CPU a frame.
+                k = convert.trajectory_knots(np.arange(len(target)) * DT, target, self.p.target_tolerance)
+                stamps = [ns + int(j) * NS // 30 for j in k]
+                self.pub_target[i].publish(convert.path_from_poses(ns, [tuple(target[j]) for j in k], stamps))
             else:
                 self.publish_target(i, ns, target)
         if path is not None:

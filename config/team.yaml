@@ -29,6 +29,8 @@
     area_half_width: 0.45
     # the goalie goes where the predicted ball path crosses its line
     goalie_predict: true
+    # a trajectory target is sent as the fewest poses that linear interpolation reproduces within this, m and rad (0 = one pose per frame) [0.0, 0.05]
+    target_tolerance: 0.001
     # Pr_shoot with a wide-open goal close by [0.0, 1.0]
     shoot_max: 0.95
     # open goal angle (rad) at which Pr_shoot reaches 63 % of shoot_max [0.001, 3.2]

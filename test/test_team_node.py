@@ -54,7 +54,11 @@ def test_decision_lists_n_squared_candidates_and_every_robot_gets_a_target(execu
         assert all(kv in convert.diagnostic_values(s) for s in cands)
     assert spin(lambda: all(field.targets[i] for i in range(5)))
     active = int(sel["active"])
-    assert len(field.targets[active][-1].poses) > 1   # the active agent chases the ball as f(t)
+    f = field.targets[active][-1]
+    assert len(f.poses) > 1                           # the active agent chases the ball as f(t)
+    stamps = [convert.ns_from_stamp(q.header.stamp) for q in f.poses]
+    assert stamps[0] == convert.ns_from_stamp(f.header.stamp) and stamps[-1] - stamps[0] == 60 * NS // 30
+    assert len(f.poses) == 2                          # no /ball/prediction: the ball stays, f(t) is its two ends
     assert len(field.targets[0][-1].poses) == 1       # the goalie has a stationary target
 
 
