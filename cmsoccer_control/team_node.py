@@ -136,7 +136,7 @@ class TeamNode(Node):
         for i, target in plan.targets.items():
             if isinstance(target, np.ndarray):  # a trajectory f(k DT), stamped from this frame on
                 # Only its knots: deserialising a 61-pose Path cost each controller 1.6 ms of CPU a frame.
-                k = convert.trajectory_knots(np.arange(len(target)) * DT, target, self.p.target_tolerance)
+                k = convert.trajectory_knots(target, self.p.target_tolerance)
                 stamps = [ns + int(j) * NS // 30 for j in k]
                 self.pub_target[i].publish(convert.path_from_poses(ns, [tuple(target[j]) for j in k], stamps))
             else:

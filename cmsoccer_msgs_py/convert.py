@@ -178,38 +178,37 @@ def path_from_poses(ns: int, poses, stamps_ns=None):
     return path
 
 
-def trajectory_knots(t, xyz, tol: float) -> np.ndarray:
-    """Indices of the fewest samples of f(t) that linear interpolation in t reproduces within `tol`.
+def trajectory_knots(xyz, tol: float) -> np.ndarray:
+    """Indices of few samples of f(t) that linear interpolation in t reproduces within `tol`.
 
-    t: (N,) increasing times (any unit); xyz: (N, 3) x, y (m) and unwrapped theta (rad). Douglas-Peucker
-    in time: a segment between two kept samples is split at its worst sample until every sample
-    inside it lies within `tol` of the segment's linear interpolation (in x-y distance, m, and in
-    theta, rad). The first and the last sample are always kept (so a trajectory stays one of at least
-    two poses: one pose means a stationary target). tol <= 0 keeps every sample. This is what a
-    trajectory target sends (the motion controller interpolates linearly between the poses it gets,
-    `resample_target`): a ball rolling straight or lying still needs 2 to a few poses instead of one per frame.
+    xyz: (N, 3) samples at equally spaced times, x, y (m) and unwrapped theta (rad). Between
+    two kept samples i < j, linear interpolation misses a sample by at most (j - i)^2 / 8 times the
+    largest second difference inside (in x-y distance, m, and in theta, rad, each on its own; the
+    bound of the discrete Green's function), so a greedy pass keeps a sample whenever a longer
+    segment would break that bound: one pass over the samples, no search. The first and the last
+    sample are always kept (a trajectory stays at least two poses: one pose means a stationary
+    target); a corner (a wall bounce) is kept as soon as its second difference exceeds 2 tol.
+    tol <= 0 keeps every sample. This is what a trajectory target sends (the motion controller
+    interpolates linearly between the poses it gets, `resample_target`): a ball lying still needs
+    2 poses, one rolling and slowing down about one every five frames.
     """
-    t = np.asarray(t, dtype=float)
     xyz = np.asarray(xyz, dtype=float)
-    n = len(t)
+    n = len(xyz)
     if n <= 2 or tol <= 0.0:
         return np.arange(n)
-    keep = [0, n - 1]
-    stack = [(0, n - 1)]
-    scale = np.array([1.0, 1.0, 0.0])  # x-y distance squared, theta apart
-    while stack:
-        i, j = stack.pop()
-        if j - i < 2:
-            continue
-        u = ((t[i + 1:j] - t[i]) / (t[j] - t[i]))[:, None]
-        err = xyz[i + 1:j] - xyz[i] - u * (xyz[j] - xyz[i])
-        e = np.maximum((err * err) @ scale, err[:, 2] * err[:, 2])  # squared
-        k = int(np.argmax(e))
-        if e[k] > tol * tol:
-            m = i + 1 + k
-            keep.append(m)
-            stack += [(i, m), (m, j)]
-    return np.array(sorted(keep))
+    d2 = xyz[2:] - 2.0 * xyz[1:-1] + xyz[:-2]          # d2[k - 1]: at sample k
+    c = np.maximum(np.hypot(d2[:, 0], d2[:, 1]), np.abs(d2[:, 2])).tolist()
+    limit = 8.0 * tol
+    keep, i, worst = [0], 0, 0.0
+    for j in range(1, n - 1):                          # may segment (i, j + 1) have j inside it?
+        w = max(worst, c[j - 1])
+        if w * (j + 1 - i) ** 2 > limit:
+            keep.append(j)
+            i, worst = j, 0.0
+        else:
+            worst = w
+    keep.append(n - 1)
+    return np.array(keep)
 
 
 def parse_target(msg):

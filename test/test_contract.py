@@ -132,20 +132,26 @@ def _resampled(t, xyz, keep, grid):
 def test_trajectory_knots_reproduce_the_trajectory_within_the_tolerance():
     t = np.arange(61) / 30.0
     still = np.tile([0.3, -0.2, 1.0], (61, 1))
-    assert list(convert.trajectory_knots(t, still, 1e-3)) == [0, 60]       # a ball at rest: two poses
+    assert list(convert.trajectory_knots(still, 1e-3)) == [0, 60]       # a ball at rest: two poses
     rolling = np.column_stack([0.5 * t - 0.25 * t ** 2 / 2, 0.1 * t, np.full(61, 0.4)])  # decelerating
     bounce = rolling.copy()
     bounce[30:, 1] = 2 * bounce[30, 1] - bounce[30:, 1]                    # off a wall at t = 1 s
     for xyz in (rolling, bounce):
         for tol in (1e-4, 1e-3, 1e-2):
-            keep = convert.trajectory_knots(t, xyz, tol)
+            keep = convert.trajectory_knots(xyz, tol)
             assert keep[0] == 0 and keep[-1] == 60 and np.all(np.diff(keep) > 0)
             err = _resampled(t, xyz, keep, t) - xyz
             assert np.max(np.hypot(err[:, 0], err[:, 1])) <= tol + 1e-12
             assert np.max(np.abs(err[:, 2])) <= tol + 1e-12
-    assert 30 in convert.trajectory_knots(t, bounce, 1e-3)                 # the corner is a knot
-    assert len(convert.trajectory_knots(t, rolling, 1e-3)) <= 20                 # 17: a pose every ~4 frames
-    assert list(convert.trajectory_knots(t, rolling, 0.0)) == list(range(61))  # 0: every sample
+    assert 30 in convert.trajectory_knots(bounce, 1e-3)                 # the corner is a knot
+    assert len(convert.trajectory_knots(rolling, 1e-3)) <= 20     # 13: about one pose in five frames
+    assert list(convert.trajectory_knots(rolling, 0.0)) == list(range(61))  # 0: every sample
+    rng = np.random.default_rng(3)
+    for _ in range(200):                                                   # any path: the bound holds
+        xyz = np.cumsum(np.cumsum(rng.normal(0.0, 0.002, (61, 3)), axis=0), axis=0)
+        keep = convert.trajectory_knots(xyz, 1e-3)
+        err = _resampled(t, xyz, keep, t) - xyz
+        assert max(np.max(np.hypot(err[:, 0], err[:, 1])), np.max(np.abs(err[:, 2]))) <= 1e-3 + 1e-12
 
 
 def test_a_thinned_path_resamples_like_the_full_one():
@@ -153,7 +159,7 @@ def test_a_thinned_path_resamples_like_the_full_one():
     stamps = ns0 + np.arange(61) * convert.NS // 30
     t = np.arange(61) / 30.0
     xyz = np.column_stack([0.6 * t - 0.15 * t ** 2, -0.3 + 0.2 * t, np.full(61, -2.0)])
-    keep = convert.trajectory_knots(t, xyz, 1e-3)
+    keep = convert.trajectory_knots(xyz, 1e-3)
     full = convert.target_from_path(convert.path_from_poses(ns0, xyz, stamps), ns0 + 2 * convert.NS // 30, dt, 2.0)
     thin = convert.target_from_path(convert.path_from_poses(ns0, xyz[keep], stamps[keep]),
                                     ns0 + 2 * convert.NS // 30, dt, 2.0)
