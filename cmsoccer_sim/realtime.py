@@ -59,3 +59,30 @@ class LeadTime:
         else:
             raw = float(np.quantile(np.fromiter(self.durations, float), self.quantile)) + self.margin
         return min(max(raw, self.margin), self.frame_period - self.margin)
+
+
+class AnswerAge:
+    """How old camera frames are when the radio answers them (s): a real-time graph's health.
+
+    An answer's age is its arrival's sim time minus the stamp of the frame it
+    answers: the whole loop from exposure to the radio, as the sim sees it.
+    `add` takes one age; every `window` ages it returns their median (else
+    None), which the sim reports and compares with its warning threshold: a
+    graph that needs more CPU than the machine has queues at every stage, and
+    the ages grow far beyond a frame period.
+    """
+
+    def __init__(self, window: int = 90):
+        if window < 1:
+            raise ValueError(f"window must be >= 1, got {window}")
+        self.window = window
+        self._ages: list[float] = []
+        self.median: float | None = None  # of the last complete window
+
+    def add(self, seconds: float) -> float | None:
+        self._ages.append(float(seconds))
+        if len(self._ages) < self.window:
+            return None
+        self.median = float(np.median(self._ages))
+        self._ages.clear()
+        return self.median

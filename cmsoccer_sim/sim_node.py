@@ -75,6 +75,8 @@ PARAMS = [
     Param("clock", "realtime", "realtime: sim time follows the wall clock; lockstep: wait for the radio",
           choices=("realtime", "lockstep")),
     Param("real_time_factor", 1.0, "sim seconds per wall second in realtime mode", 0.1, 10.0),
+    Param("answer_warn", 0.033, "real time: warn when the median age of the camera frames the radio answers, over "
+          "3 s, exceeds this many s (the graph is short of CPU and queues)", 0.001, 10.0),
     Param("lockstep_timeout", 0.5, "wall seconds lockstep waits for the packet answering a frame", 0.01, 10.0),
     Param("duration", 0.0, "sim seconds to run, then exit (0 = until stopped)", 0.0, 1e6),
     Param("frame_rate", 30.0, "camera frames per sim second", 1.0, 120.0),
@@ -176,6 +178,7 @@ class SimNode(Node):
         else:
             self._wall_start = None  # CLOCK_MONOTONIC second of sim time 0, once the graph is matched
             self.lead = realtime.LeadTime(self.frame_dt_ns / NS / p.real_time_factor)
+            self.answer_age = realtime.AnswerAge(window=max(1, round(3 * p.frame_rate)))
             self._ready = None  # (stamp ns, (image, camera_info) or None if dropped): computed, not yet released
             self._rt_timer = self.create_timer(1.0, self._on_realtime_timer, clock=self.wall)
             self._rt_timer.cancel()
@@ -259,11 +262,29 @@ class SimNode(Node):
         else:
             self.stats["radio_packets"] += 1
             self.pending.append((self._apply_ns(), team, pkt.commands))
+        if self.p.clock == "realtime" and self._wall_start is not None:
+            self._answer_age(pkt.stamp_ns)
         if self.awaiting.get(team) == pkt.stamp_ns:
             del self.awaiting[team]
             if not self.awaiting and self.p.clock == "lockstep":
                 self._timeout_timer.cancel()
                 self._lockstep_next()
+
+    def _answer_age(self, stamp_ns: int) -> None:
+        """Real time: how old the answered frame is; a warning when the graph falls behind."""
+        now_ns = realtime.sim_ns_at(self._wall_start, time.monotonic(), self.p.real_time_factor)
+        median = self.answer_age.add((now_ns - stamp_ns) / NS)
+        if median is None:
+            return
+        self.stats["answer_windows"] += 1
+        if median > self.p.answer_warn:
+            self.stats["answer_windows_slow"] += 1
+            self.get_logger().warning(
+                f"real time: the radio answers camera frames {median * 1e3:.0f} ms after their exposure "
+                f"(median of the last {self.answer_age.window}; answer_warn {self.p.answer_warn:g} s): the graph "
+                "needs more CPU than this machine has, so every stage queues and play suffers; "
+                "./launch.sh --clock lockstep runs the same graph as fast as the machine allows",
+                throttle_duration_sec=10.0)
 
     def _apply_ns(self) -> int:
         """Sim time at which a radio command arriving now drives the wheels.
@@ -322,10 +343,18 @@ class SimNode(Node):
         if self.p.duration > 0 and self.sim_ns >= self.p.duration * NS:
             self.get_logger().info(
                 f"duration {self.p.duration:g} s reached: final score yellow {self.ref.score['yellow']} - "
-                f"blue {self.ref.score['blue']}; lockstep timeouts {self.stats['lockstep_timeouts']}")
+                f"blue {self.ref.score['blue']}; lockstep timeouts {self.stats['lockstep_timeouts']}"
+                + self._answer_summary())
             self.done.set_result(True)
             return True
         return False
+
+    def _answer_summary(self) -> str:
+        if self.p.clock != "realtime" or not self.stats["answer_windows"]:
+            return ""
+        return (f"; radio answers {self.answer_age.median * 1e3:.1f} ms after exposure (median of the last 3 s), "
+                f"{self.stats['answer_windows_slow']} of {self.stats['answer_windows']} 3-s windows slower "
+                f"than answer_warn {self.p.answer_warn:g} s")
 
     def _compose(self):
         """The frame of the present sim time, not yet published: (stamp ns, truth, camera), truth = the
@@ -418,6 +447,9 @@ class SimNode(Node):
             values["monotonic_at_sim_zero"] = f"{self._wall_start:.6f}"
             values["real_time_factor"] = self.p.real_time_factor
             values["lead_ms"] = f"{self.lead.lead * 1e3:.2f}"
+            if self.answer_age.median is not None:
+                values["answer_age_ms"] = f"{self.answer_age.median * 1e3:.2f}"
+                values["answer_windows_slow"] = self.stats["answer_windows_slow"]
         return convert.diagnostic_status("cmsoccer/game", self.ref.phase, values, hardware_id="sim")
 
     def _graph_matched(self) -> bool:

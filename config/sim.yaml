@@ -9,6 +9,8 @@
     clock: "realtime"
     # sim seconds per wall second in realtime mode [0.1, 10.0]
     real_time_factor: 1.0
+    # real time: warn when the median age of the camera frames the radio answers, over 3 s, exceeds this many s (the graph is short of CPU and queues) [0.001, 10.0]
+    answer_warn: 0.033
     # wall seconds lockstep waits for the packet answering a frame [0.01, 10.0]
     lockstep_timeout: 0.5
     # sim seconds to run, then exit (0 = until stopped) [0.0, 1000000.0]

@@ -45,3 +45,15 @@ def test_lead_is_clamped_to_a_frame_period():
     assert lead.lead == pytest.approx(0.002)
     with pytest.raises(ValueError):
         LeadTime(0.003, margin=0.002)
+
+
+def test_answer_age_reports_the_median_of_each_full_window():
+    from cmsoccer_sim.realtime import AnswerAge
+    ages = AnswerAge(window=5)
+    assert [ages.add(a) for a in (0.010, 0.008, 0.500, 0.009, 0.011)] == [None] * 4 + [pytest.approx(0.010)]
+    assert ages.median == pytest.approx(0.010)  # one stall in five does not move it
+    assert [ages.add(0.120) for _ in range(4)] == [None] * 4
+    assert ages.median == pytest.approx(0.010)  # until the next window is complete
+    assert ages.add(0.120) == pytest.approx(0.120)
+    with pytest.raises(ValueError):
+        AnswerAge(window=0)

@@ -29,9 +29,9 @@ def sim_params(**kw):
 class Bridge(Node):
     """Answers each frame with `command(t) -> {robot_id: (v_l, v_r)}`, or an ACK_ONLY packet."""
 
-    def __init__(self, context, command=None, garbage=None):
+    def __init__(self, context, command=None, garbage=None, stale=0):
         super().__init__("test_bridge", context=context)
-        self.command, self.garbage = command, garbage or {}
+        self.command, self.garbage, self.stale = command, garbage or {}, stale
         self.frames, self.infos, self.truth, self.game = [], [], [], []
         self.seq = 0
         self.pub = self.create_publisher(UInt8MultiArray, topics.RADIO_TX.name, topics.RADIO_TX.qos)
@@ -46,8 +46,8 @@ class Bridge(Node):
 
     def on_image(self, msg):
         self.frames.append(msg)
-        ns = convert.ns_from_stamp(msg.header.stamp)
         k = len(self.frames) - 1
+        ns = convert.ns_from_stamp(self.frames[max(0, k - self.stale)].header.stamp)  # stale: an older frame's
         if k in self.garbage:  # malformed bytes first; the sim must shrug them off
             self.pub.publish(UInt8MultiArray(data=self.garbage[k]))
         cmds = self.command(ns / NS) if self.command else None
@@ -74,9 +74,9 @@ class Bridge(Node):
         raise AssertionError(f"no truth at t={t}")
 
 
-def run_sim(executor, spin, ctx, until, command=None, garbage=None, **params):
+def run_sim(executor, spin, ctx, until, command=None, garbage=None, stale=0, **params):
     sim = SimNode(context=ctx, parameter_overrides=sim_params(**params))
-    bridge = Bridge(ctx, command, garbage)
+    bridge = Bridge(ctx, command, garbage, stale)
     executor.add_node(sim)
     executor.add_node(bridge)
     assert spin(lambda: bridge.sim_time() >= until, timeout=60.0), f"sim stalled at {bridge.sim_time()}"
@@ -185,3 +185,18 @@ def test_malformed_packets_leave_the_sim_running(executor, spin, ros_context):
     assert sim.stats["radio_bad_fields"] == 2        # unknown id, too fast
     assert sim.stats["lockstep_timeouts"] == 0
     assert bridge.sim_time() >= 2.0
+
+
+def test_real_time_reports_how_old_the_answered_frames_are(executor, spin, ros_context):
+    # The bridge answers each frame with the stamp of the frame 10 before it (1 s of sim time at
+    # 10 frames/s): whatever the machine's speed, every answer is at least 1 s old, far beyond
+    # answer_warn, so every complete 3-s window counts as slow and /game/state says how old.
+    sim, bridge = run_sim(executor, spin, ros_context, until=5.0, stale=10, clock="realtime",
+                          frame_rate=10.0, real_time_factor=2.0, start_delay=0.2)
+    assert sim.stats["answer_windows"] >= 1
+    assert sim.stats["answer_windows_slow"] == sim.stats["answer_windows"]
+    assert sim.answer_age.median >= 1.0
+    assert spin(lambda: any("answer_age_ms" in convert.diagnostic_values(m) for m in bridge.game), timeout=10.0)
+    last = [convert.diagnostic_values(m) for m in bridge.game if "answer_age_ms" in convert.diagnostic_values(m)][-1]
+    assert float(last["answer_age_ms"]) >= 1000.0
+    assert "3-s windows slower than answer_warn" in sim._answer_summary()
