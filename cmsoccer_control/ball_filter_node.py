@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import math
 
-from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Path
 from rclpy.node import Node
 
@@ -101,13 +100,9 @@ class BallFilterNode(Node):
 
     def prediction(self, ns: int) -> Path:
         step = self.params.prediction_step
-        path = Path(header=convert.header(ns))
-        for k, (x, y) in enumerate(self.filter.trajectory()):
-            ps = PoseStamped(header=convert.header(ns + round((k + 1) * step * NS)))
-            ps.pose.position.x, ps.pose.position.y = float(x), float(y)
-            ps.pose.orientation.w = 1.0
-            path.poses.append(ps)
-        return path
+        traj = self.filter.trajectory()
+        stamps = [ns + round((k + 1) * step * NS) for k in range(len(traj))]
+        return convert.path_from_poses(ns, [(x, y, 0.0) for x, y in traj], stamps)
 
 
 def main(args=None):

@@ -61,6 +61,12 @@ def test_states_keep_the_frame_stamp_and_coast_through_gaps(executor, spin, ros_
     pred = feed.preds[-1]
     assert len(pred.poses) == 60
     assert convert.ns_from_stamp(pred.poses[0].header.stamp) == stamps[-1] + round(NS / 30)
+    pred_ns = [convert.ns_from_stamp(ps.header.stamp) for ps in pred.poses]
+    assert pred_ns == [stamps[-1] + round((k + 1) * NS / 30) for k in range(60)]
+    assert {ps.header.frame_id for ps in pred.poses} == {"field"}
+    assert all((ps.pose.orientation.z, ps.pose.orientation.w) == (0.0, 1.0) for ps in pred.poses)
+    xs = [ps.pose.position.x for ps in pred.poses]
+    assert last.pose.pose.position.x < xs[0] and xs == sorted(xs)  # rolling on along +x, slowing down
 
 
 def test_nan_measurement_is_skipped_and_node_lives(executor, spin, ros_context):
