@@ -451,7 +451,14 @@ def test_sigint_and_sigterm_leave_whole_files_and_a_bad_folder_leaves_a_live_nod
         summary = bag.bag_summary(path)
         assert summary is not None and summary.statistics is not None, key
         assert summary.statistics.message_count == 2 * frames, (key, summary.statistics)
-        assert [t for t, *_ in bag.read_bag(path)] == [topics.CLOCK.name, topics.CAMERA_IMAGE.name] * frames
+        # Every message of each topic, in its publish order (the order across the two topics is
+        # the recorder's arrival order, which DDS does not fix).
+        stamps = defaultdict(list)
+        for t, type_name, data, _ in bag.read_bag(path):
+            msg = deserialize_message(data, bag.import_type(type_name))
+            stamps[t].append(convert.ns_from_stamp(msg.clock if t == topics.CLOCK.name else msg.header.stamp))
+        sent = [k * NS // 30 for k in range(frames)]
+        assert dict(stamps) == {topics.CLOCK.name: sent, topics.CAMERA_IMAGE.name: sent}, key
     assert procs["BAD"].returncode == 0, outs["BAD"]
     assert "[ERROR]" in outs["BAD"] and "cannot write a bag in folder" in outs["BAD"]
     assert "recording stopped" in outs["BAD"]
