@@ -68,6 +68,7 @@ from cmsoccer_sim import faults, opponents, realtime, referee
 from cmsoccer_sim.world import World, WorldParams
 
 NS = convert.NS
+ANSWER_WINDOW = 3.0  # sim s of camera frames whose answers' median age the sim reports (real time)
 
 PARAMS = [
     Param("seed", 0, "random seed (radio drops, camera faults; same seed and inputs give the same lockstep run)",
@@ -76,7 +77,7 @@ PARAMS = [
           choices=("realtime", "lockstep")),
     Param("real_time_factor", 1.0, "sim seconds per wall second in realtime mode", 0.1, 10.0),
     Param("answer_warn", 0.033, "real time: warn when the median age of the camera frames the radio answers, over "
-          "3 s, exceeds this many s (the graph is short of CPU and queues)", 0.001, 10.0),
+          f"{ANSWER_WINDOW:g} s, exceeds this many s (the graph is short of CPU and queues)", 0.001, 10.0),
     Param("lockstep_timeout", 0.5, "wall seconds lockstep waits for the packet answering a frame", 0.01, 10.0),
     Param("duration", 0.0, "sim seconds to run, then exit (0 = until stopped)", 0.0, 1e6),
     Param("frame_rate", 30.0, "camera frames per sim second", 1.0, 120.0),
@@ -178,7 +179,7 @@ class SimNode(Node):
         else:
             self._wall_start = None  # CLOCK_MONOTONIC second of sim time 0, once the graph is matched
             self.lead = realtime.LeadTime(self.frame_dt_ns / NS / p.real_time_factor)
-            self.answer_age = realtime.AnswerAge(window=max(1, round(3 * p.frame_rate)))
+            self.answer_age = realtime.AnswerAge(window=round(ANSWER_WINDOW * p.frame_rate))
             self._ready = None  # (stamp ns, (image, camera_info) or None if dropped): computed, not yet released
             self._rt_timer = self.create_timer(1.0, self._on_realtime_timer, clock=self.wall)
             self._rt_timer.cancel()
@@ -272,8 +273,7 @@ class SimNode(Node):
 
     def _answer_age(self, stamp_ns: int) -> None:
         """Real time: how old the answered frame is; a warning when the graph falls behind."""
-        now_ns = realtime.sim_ns_at(self._wall_start, time.monotonic(), self.p.real_time_factor)
-        median = self.answer_age.add((now_ns - stamp_ns) / NS)
+        median = self.answer_age.add((self._sim_now_ns() - stamp_ns) / NS)
         if median is None:
             return
         self.stats["answer_windows"] += 1
@@ -281,10 +281,14 @@ class SimNode(Node):
             self.stats["answer_windows_slow"] += 1
             self.get_logger().warning(
                 f"real time: the radio answers camera frames {median * 1e3:.0f} ms after their exposure "
-                f"(median of the last {self.answer_age.window}; answer_warn {self.p.answer_warn:g} s): the graph "
+                f"(median over {ANSWER_WINDOW:g} s; answer_warn {self.p.answer_warn:g} s): the graph "
                 "needs more CPU than this machine has, so every stage queues and play suffers; "
                 "./launch.sh --clock lockstep runs the same graph as fast as the machine allows",
                 throttle_duration_sec=10.0)
+
+    def _sim_now_ns(self) -> int:
+        """Real time: the sim time of this moment."""
+        return realtime.sim_ns_at(self._wall_start, time.monotonic(), self.p.real_time_factor)
 
     def _apply_ns(self) -> int:
         """Sim time at which a radio command arriving now drives the wheels.
@@ -296,7 +300,7 @@ class SimNode(Node):
         """
         if self.p.clock != "realtime" or self._wall_start is None:
             return self._state_ns + self.command_delay_ns  # (lockstep may have computed steps beyond it)
-        ns = realtime.sim_ns_at(self._wall_start, time.monotonic(), self.p.real_time_factor) + self.command_delay_ns
+        ns = self._sim_now_ns() + self.command_delay_ns
         if ns < self.sim_ns:  # physics up to sim_ns is computed already: it acts from the next step
             self.stats["radio_late"] += 1
         return ns
@@ -350,10 +354,11 @@ class SimNode(Node):
         return False
 
     def _answer_summary(self) -> str:
-        if self.p.clock != "realtime" or not self.stats["answer_windows"]:
+        if not self.stats["answer_windows"]:  # lockstep, or real time shorter than a window
             return ""
-        return (f"; radio answers {self.answer_age.median * 1e3:.1f} ms after exposure (median of the last 3 s), "
-                f"{self.stats['answer_windows_slow']} of {self.stats['answer_windows']} 3-s windows slower "
+        return (f"; radio answers {self.answer_age.median * 1e3:.1f} ms after exposure (median of the last "
+                f"{ANSWER_WINDOW:g} s), {self.stats['answer_windows_slow']} of {self.stats['answer_windows']} "
+                f"{ANSWER_WINDOW:g}-s windows slower "
                 f"than answer_warn {self.p.answer_warn:g} s")
 
     def _compose(self):

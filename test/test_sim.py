@@ -196,7 +196,9 @@ def test_real_time_reports_how_old_the_answered_frames_are(executor, spin, ros_c
     assert sim.stats["answer_windows"] >= 1
     assert sim.stats["answer_windows_slow"] == sim.stats["answer_windows"]
     assert sim.answer_age.median >= 1.0
-    assert spin(lambda: any("answer_age_ms" in convert.diagnostic_values(m) for m in bridge.game), timeout=10.0)
-    last = [convert.diagnostic_values(m) for m in bridge.game if "answer_age_ms" in convert.diagnostic_values(m)][-1]
-    assert float(last["answer_age_ms"]) >= 1000.0
+
+    def ages_ms():
+        return [float(v["answer_age_ms"]) for v in map(convert.diagnostic_values, bridge.game) if "answer_age_ms" in v]
+    assert spin(lambda: ages_ms(), timeout=10.0)
+    assert ages_ms()[-1] >= 1000.0
     assert "3-s windows slower than answer_warn" in sim._answer_summary()
