@@ -68,6 +68,7 @@ from cmsoccer_sim import faults, opponents, realtime, referee
 from cmsoccer_sim.world import World, WorldParams
 
 NS = convert.NS
+EARLY_SLACK = 0.0005  # s: a real-time timer call this much before its due moment is ignored (re-armed)
 ANSWER_WINDOW = 3.0  # sim s of camera frames whose answers' median age the sim reports (real time)
 
 PARAMS = [
@@ -181,6 +182,7 @@ class SimNode(Node):
             self.lead = realtime.LeadTime(self.frame_dt_ns / NS / p.real_time_factor)
             self.answer_age = realtime.AnswerAge(window=round(ANSWER_WINDOW * p.frame_rate))
             self._ready = None  # (stamp ns, (image, camera_info) or None if dropped): computed, not yet released
+            self._due = 0.0     # CLOCK_MONOTONIC second the real-time timer was last armed for
             self._rt_timer = self.create_timer(1.0, self._on_realtime_timer, clock=self.wall)
             self._rt_timer.cancel()
             self._start_timer = self.create_timer(0.05, self._realtime_start, clock=self.wall)
@@ -505,6 +507,7 @@ class SimNode(Node):
 
     def _at(self, wall: float) -> None:
         """Run _on_realtime_timer once at CLOCK_MONOTONIC second `wall` (at once if it has passed)."""
+        self._due = wall
         self._rt_timer.timer_period_ns = max(1000, round((wall - time.monotonic()) * NS))
         self._rt_timer.reset()
 
@@ -515,6 +518,14 @@ class SimNode(Node):
         """Compute the next frame `lead` before its exposure; publish it at the exposure moment."""
         if self.done.done():
             self._rt_timer.cancel()
+            return
+        if time.monotonic() < self._due - EARLY_SLACK:
+            # Not due yet: a call left over from before the timer was re-armed. rclpy's
+            # EventsExecutor queues a timer's events while it is busy and runs them all, so
+            # when the graph was short of CPU the callback ran several times in a row and,
+            # without this check, published frames up to 0.55 s before their exposure.
+            self.stats["timer_early"] += 1
+            self._at(self._due)
             return
         if self._ready is None:
             t0 = time.monotonic()

@@ -202,3 +202,15 @@ def test_real_time_reports_how_old_the_answered_frames_are(executor, spin, ros_c
     assert spin(lambda: ages_ms(), timeout=10.0)
     assert ages_ms()[-1] >= 1000.0
     assert "3-s windows slower than answer_warn" in sim._answer_summary()
+
+
+def test_real_time_timer_calls_before_their_moment_change_nothing(executor, spin, ros_context):
+    # rclpy's EventsExecutor can run a re-armed timer's callback again for events queued while it
+    # was busy. Such calls (here made directly, 40 in a row) must neither compute nor publish
+    # frames ahead of real time: the sim stays within its lead and one frame of the wall clock.
+    sim, bridge = run_sim(executor, spin, ros_context, until=0.5, clock="realtime", start_delay=0.2)
+    for _ in range(40):
+        sim._on_realtime_timer()
+    ahead = (sim.sim_ns - sim._sim_now_ns()) / NS
+    assert ahead <= sim.lead.lead + sim.frame_dt_ns / NS
+    assert sim.stats["timer_early"] >= 30
