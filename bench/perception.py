@@ -1,6 +1,6 @@
 """Benchmark of perception against the simulator's truth: vision tracker + ball filter.
 
-    python bench/perception.py [--seconds 60] [--seed 1]
+    python bench/perception.py [--seconds 60] [--seed 1] [--camera 480x270] [--no-plot]
 
 One process, one SingleThreadedExecutor, a private rclpy Context: the real
 SimNode (lockstep clock, opponent 'mix'), the real VisionTrackerNode and
@@ -203,7 +203,7 @@ def _path(msg):
 # ------------------------------------------------------------------------------------------------
 # The run
 # ------------------------------------------------------------------------------------------------
-def run(seconds: float, seed: int):
+def run(seconds: float, seed: int, camera: tuple[int, int] = (480, 270)):
     ctx = rclpy.Context()
     rclpy.init(context=ctx)
     ex = SingleThreadedExecutor(context=ctx)
@@ -212,7 +212,8 @@ def run(seconds: float, seed: int):
         Parameter("seed", value=seed), Parameter("stuck_time", value=STUCK_TIME),
         # Generous: on a loaded machine a frame may take longer than the default 0.5 s of wall
         # time, and a timeout would advance the sim without our commands (a different run).
-        Parameter("lockstep_timeout", value=5.0)])
+        Parameter("lockstep_timeout", value=5.0),
+        Parameter("camera_width", value=camera[0]), Parameter("camera_height", value=camera[1])])
     vision = VisionTrackerNode(context=ctx)
     bf = BallFilterNode(context=ctx)
     drv = Driver(ctx)
@@ -576,7 +577,8 @@ def report(R, info, seconds):
     row("vision ms per frame, p99", pct(vm, 99), pct(rm, 99), None, 2)
 
     n_frames = len(R["frames"])
-    print(f"\nPerception vs truth: {seconds:g} sim s, {R['n_recorded']} camera frames at 480x270 "
+    print(f"\nPerception vs truth: {seconds:g} sim s, {R['n_recorded']} camera frames at "
+          f"{info['camera'][0]}x{info['camera'][1]} "
           f"({R['n_settling']} left out: {SETTLE:g} s after each of {len(info['teleports'])} referee resets), "
           f"{len(info['kicks'])} injected kicks, score {info['score']['yellow']}-{info['score']['blue']}\n")
     print(table(["figure", "ours", "naive baseline", "target", "met"], rows))
@@ -728,16 +730,21 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--seconds", type=float, default=60.0, help="sim seconds (lockstep), at least 60 for the report")
     ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--camera", default="480x270", help="the sim's image size WxH (default 480x270, the sim's own default)")
+    ap.add_argument("--no-plot", action="store_true", help="do not write docs/img/bench_perception.png")
     args = ap.parse_args()
+    camera = tuple(int(v) for v in args.camera.lower().split("x"))
     progress(f"perception: sim (lockstep, opponent mix) + vision + ball filter + driver, {args.seconds:g} sim s, "
-             f"seed {args.seed}")
+             f"seed {args.seed}, camera {camera[0]}x{camera[1]}")
     load0 = _loadavg()
-    drv, info = run(args.seconds, args.seed)
+    drv, info = run(args.seconds, args.seed, camera)
+    info["camera"] = camera
     info["load0"], info["loadavg"] = load0, _loadavg()
     progress(f"run done in {info['wall']:.0f} s wall; evaluating")
     R = evaluate(drv, info)
     report(R, info, args.seconds)
-    plot(drv, R, info)
+    if not args.no_plot:
+        plot(drv, R, info)
 
 
 if __name__ == "__main__":
