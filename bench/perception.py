@@ -730,7 +730,8 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--seconds", type=float, default=60.0, help="sim seconds (lockstep), at least 60 for the report")
     ap.add_argument("--seed", type=int, default=1)
-    ap.add_argument("--camera", default="480x270", help="the sim's image size WxH (default 480x270, the sim's own default)")
+    ap.add_argument("--camera", default="480x270",
+                    help="the sim's image size WxH (default 480x270, the sim's own default)")
     ap.add_argument("--no-plot", action="store_true", help="do not write docs/img/bench_perception.png")
     args = ap.parse_args()
     camera = tuple(int(v) for v in args.camera.lower().split("x"))
