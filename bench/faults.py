@@ -15,8 +15,9 @@ packet stamp minus the victim's last command / the last camera frame vision
 published; the contract: <= 0.1 s, and <= motion_controller's vision_timeout
 0.2 s), kill -> stop packet at the probe in wall time, kill -> robot at rest in
 /sim/truth, whether the others' commands were ever replaced by a stop, and after
-the restart (the node's own command line from the run folder's <node>.cmd) the
-time to its first command and to play again.
+the restart (the node's own command line from the run folder's <node>.cmd, at
+the scheduling policy and priority the killed process had) the time to its
+first command and to play again.
 
 sigint: ./launch.sh --clock realtime, recorded, SIGINT to its process group
 (what Ctrl-C in a terminal does) at seeded random moments, half in the first
@@ -170,9 +171,26 @@ class Launch:
         return "".join(self.lines)
 
 
-def restart(procs, launch, name, log):
-    """Start `name` again with launch.sh's command line (faulthandler on: see `stuck`)."""
-    return procs.spawn(launch.command(name), log, env=dict(os.environ, PYTHONFAULTHANDLER="1"))
+def scheduling(pid: int) -> tuple[int, int, int]:
+    """(policy, real-time priority, nice) of a running process, to start its replacement the same way."""
+    return os.sched_getscheduler(pid), os.sched_getparam(pid).sched_priority, os.getpriority(os.PRIO_PROCESS, pid)
+
+
+def restart(procs, launch, name, log, sched: tuple[int, int, int]):
+    """Start `name` again with launch.sh's command line and the scheduling the killed process had
+    (faulthandler on: see `stuck`). At once, like launch.sh, before Python starts its threads. A
+    replacement at the ordinary priority under SCHED_FIFO neighbours is starved: its commands came
+    late, and those of robots restarted in earlier trials were then replaced by the watchdog's stops."""
+    p = procs.spawn(launch.command(name), log, env=dict(os.environ, PYTHONFAULTHANDLER="1"))
+    policy, priority, nice = sched
+    try:
+        if policy in (os.SCHED_FIFO, os.SCHED_RR):
+            os.sched_setscheduler(p.pid, policy, os.sched_param(priority))
+        elif nice:
+            os.setpriority(os.PRIO_PROCESS, p.pid, nice)
+    except OSError as e:
+        progress(f"{name} restarted at the ordinary priority: {e}")
+    return p
 
 
 def stuck(p: subprocess.Popen, log: Path, what: str) -> None:
@@ -421,6 +439,7 @@ def controller_trials(procs, tmp, a):
             others = [i for i in range(5) if i != victim]
             name = f"motion_controller_{victim}"
             pid = restarted[victim].pid if victim in restarted else launch.pids[name]
+            sched = scheduling(pid)
             t_kill = time.monotonic()
             os.kill(pid, signal.SIGKILL)
             s_kill = probe.sim_ns_at(t_kill)
@@ -438,7 +457,7 @@ def controller_trials(procs, tmp, a):
             t_restart = time.monotonic()
             s_restart = probe.sim_ns_at(t_restart)
             log = launch.run / f"{name}.restart{k + 1}.log"
-            restarted[victim] = restart(procs, launch, name, log)
+            restarted[victim] = restart(procs, launch, name, log, sched)
             progress(f"trial {k + 1}: restarted {name} (pid {restarted[victim].pid})")
             wait_for(lambda: any(t > t_restart for t, *_ in probe.cmds[victim][-3:]), 30.0, 0.01)
             t_first = next((t for t, *_ in list(probe.cmds[victim]) if t > t_restart), None)
@@ -503,6 +522,7 @@ def vision_trials(procs, tmp, a):
             last_pkt = probe.full()[-1][1]
             moving = [c.robot_id for c in last_pkt.commands if speed(c) > MOVING]
             pid = restarted.pid if restarted else launch.pids["vision_tracker"]
+            sched = scheduling(pid)
             t_kill = time.monotonic()
             os.kill(pid, signal.SIGKILL)
             s_kill = probe.sim_ns_at(t_kill)
@@ -522,7 +542,7 @@ def vision_trials(procs, tmp, a):
             t_restart = time.monotonic()
             s_restart = probe.sim_ns_at(t_restart)
             log = launch.run / f"vision_tracker.restart{k + 1}.log"
-            restarted = restart(procs, launch, "vision_tracker", log)
+            restarted = restart(procs, launch, "vision_tracker", log, sched)
             progress(f"trial {k + 1}: restarted vision_tracker (pid {restarted.pid})")
             wait_for(lambda: any(t > t_restart for t, _ in probe.frames[-3:]), 30.0, 0.01)
             t_frame = next((t for t, _ in list(probe.frames) if t > t_restart), None)
