@@ -8,11 +8,11 @@ team-colour dot at every robot's centre; our robots also carry an id-coloured
 bar BAR_OFFSET ahead of the centre, its long axis perpendicular to the
 heading; the ball is orange; floor white, walls grey, robot tops black.
 
-Pipeline of `detect` (~2.5 ms per 480x270 frame with five robots of ours on
-this 2-core machine, of which ~0.3 ms per robot is the marker fit of step 6;
-see test/test_vision.py for the measurement). `detect(refine=False)` stops
-before step 6 (~1 ms) and `refine_ours` runs it, so that the vision node can
-publish the opponents and the ball first:
+Pipeline of `detect` (a 480x270 frame with five robots of ours: ~2.5 ms on
+the 2-core machine of 15 Dec; 3.1 ms on the 2.3x slower one of 17 Dec, of
+which ~1.6 ms is the marker fit of step 6, all five robots at once).
+`detect(refine=False)` stops before step 6 and `refine_ours` runs it, so that
+the vision node can publish the opponents and the ball first:
 
 1. Prefilter: a pixel is a marker candidate if its saturation
    max(r,g,b) - min(r,g,b) >= `min_saturation`. White floor, grey walls and
@@ -43,7 +43,7 @@ publish the opponents and the ball first:
    and its centroid only 5 px from the dot's, so centroids alone give ~1.1 deg
    RMS heading error (3.6 deg worst). The fit matches the whole marker
    outline (dot and bar model) to the two pixel masks and takes the posterior
-   mean pose: ~0.7 deg RMS, and ~0.4 mm position RMS (see `_MarkerFit`).
+   mean pose: ~0.7 deg RMS, and ~0.4 mm position RMS (see `_fit_markers`).
    Even with a perfect model this stays information-limited: about 1 robot
    pose in 200 is still off by more than 3 deg at this resolution.
 
@@ -455,8 +455,9 @@ def _fit_grid(shift_range, shift_step, phi_range_deg, phi_step_deg, off, hw, hl)
     return (band,) + out
 
 
-class _MarkerFit:
-    """Fit of one robot's marker model (dot + bar) to its pixel masks.
+def _fit_markers(plane: "_Plane", p: VisionParams, fits: list[tuple["_PendingFit", Pose2D]]
+                 ) -> list[tuple[float, float, float, float]]:
+    """Fit of each robot's marker model (dot + bar) to its pixel masks, all robots of a frame at once.
 
     The camera point-samples the scene (the simulator's renderer does not
     anti-alias), so a pixel shows a marker iff its centre, mapped to the
@@ -476,69 +477,89 @@ class _MarkerFit:
     bar's predicted mask at pixel i is A_i(a) * B_i(b), so its cost over the
     (a, b) grid is one small matrix product per phi. The dot's cost (and the
     final shift) use the starting heading's frame for every phi instead; the
-    error of that is below shift * phi_range ~ 0.12 mm.
+    error of that is below shift * phi_range ~ 0.12 mm. The robots' windows
+    are stacked into one pixel array (a robot index per pixel), so the
+    elementwise work is one numpy call per step for the frame, not per robot
+    (it was ~0.4 ms per robot, mostly call overhead; the costs are the same
+    integers).
 
     The start is the centroid/axis estimate itself: a separate coarse heading
     search first (bar only) was tried and made the tail worse, since near
     axis-aligned bars the raster is consistent with two headings a few
     degrees apart and the coarse search can pick the wrong one.
-    """
 
-    def __init__(self, to_plane, p: VisionParams, dot_uv, bar_uv, x0, y0, phi0):
-        du, dv = dot_uv
-        bu, bv = bar_uv
+    Returns per fit the posterior-mean pose (x, y, phi) and the minimum cost.
+    """
+    n = len(fits)
+    if n == 0:
+        return []
+    band, shifts, phis, cos_phis, sin_phis, bar_shifts = _fit_grid(
+        p.fit_shift_range, p.fit_shift_step, p.fit_phi_range, p.fit_phi_step,
+        p.bar_offset, p.bar_width / 2, p.bar_length / 2)
+    r, off, hw, hl = p.dot_radius, p.bar_offset, p.bar_width / 2, p.bar_length / 2
+    # Each robot's window (its marker pixels' bounding box + 2 px), row-major, stacked.
+    gu, gv, od_at, ob_at, sizes = [], [], [], [], []
+    base = 0
+    for fit, _ in fits:
+        (du, dv), (bu, bv) = fit.dot_uv, fit.bar_uv
         u0, u1 = min(du.min(), bu.min()) - 2, max(du.max(), bu.max()) + 2
         v0, v1 = min(dv.min(), bv.min()) - 2, max(dv.max(), bv.max()) + 2
-        nu, nv = u1 - u0 + 1, v1 - v0 + 1
-        gu, gv = np.meshgrid(np.arange(u0, u1 + 1), np.arange(v0, v1 + 1))
-        xy = to_plane(np.column_stack([gu.ravel(), gv.ravel()]))
-        rx, ry = xy[:, 0] - x0, xy[:, 1] - y0
-        od = np.zeros((nv, nu), bool)
-        od[dv - v0, du - u0] = True
-        ob = np.zeros((nv, nu), bool)
-        ob[bv - v0, bu - u0] = True
-        od, ob = od.ravel(), ob.ravel()
-        r, off, hw, hl = p.dot_radius, p.bar_offset, p.bar_width / 2, p.bar_length / 2
+        nu, size = u1 - u0 + 1, (u1 - u0 + 1) * (v1 - v0 + 1)
+        k = np.arange(size)
+        gu.append(u0 + k % nu)
+        gv.append(v0 + k // nu)
+        od_at.append(base + (dv - v0) * nu + (du - u0))
+        ob_at.append(base + (bv - v0) * nu + (bu - u0))
+        sizes.append(size)
+        base += size
+    rid = np.repeat(np.arange(n), sizes)
+    od = np.zeros(base, bool)
+    od[np.concatenate(od_at)] = True
+    ob = np.zeros(base, bool)
+    ob[np.concatenate(ob_at)] = True
+    xy = plane(np.column_stack([np.concatenate(gu), np.concatenate(gv)]))
+    x0 = np.array([s.x for _, s in fits])
+    y0 = np.array([s.y for _, s in fits])
+    phi0 = np.array([s.phi for _, s in fits])
+    c0, s0 = np.cos(phi0)[rid], np.sin(phi0)[rid]
+    rx, ry = xy[:, 0] - x0[rid], xy[:, 1] - y0[rid]
+    al, ac = rx * c0 + ry * s0, ry * c0 - rx * s0     # in the frame of each robot's start heading
 
-        # Joint posterior around (x0, y0, phi0), in the frame of phi0.
-        c0, s0 = math.cos(phi0), math.sin(phi0)
-        al, ac = rx * c0 + ry * s0, ry * c0 - rx * s0
-        self.x0, self.y0, self.phi0 = x0, y0, phi0
-        self.p = p
-        band, self.shifts, self.phis, cos_phis, sin_phis, bar_shifts = _fit_grid(
-            p.fit_shift_range, p.fit_shift_step, p.fit_phi_range, p.fit_phi_step, off, hw, hl)
-        # Dot: cost over the (a, b) grid, pixels near the circle only.
-        rr = np.hypot(al, ac)
-        near = np.abs(rr - r) <= band
-        const = int((od != (rr <= r))[~near].sum())
-        da = al[near][None, None, :] - self.shifts[:, None, None]
-        db = ac[near][None, None, :] - self.shifts[None, :, None]
-        self.dot_cost = ((da * da + db * db <= r * r) != od[near]).sum(axis=2)  # (a, b)
-        # Bar: pixels near the box, cost per (phi, a, b) by matrix products.
-        out = np.maximum(np.abs(al - off) - hw, np.abs(ac) - hl)
-        near = np.abs(out) <= band
-        const += int((ob != (out <= 0))[~near].sum())
-        bal, bac, bobs = al[near], ac[near], ob[near]
-        c, s = cos_phis, sin_phis     # relative rotation, (phi, 1)
-        pa = bal * c + bac * s        # (phi, N): along the candidate heading, before the shift
-        pb = bac * c - bal * s
-        sgn = np.where(bobs, -1.0, 1.0).astype(np.float32)  # predicted on: +1 if not observed, -1 if observed
-        A = (np.abs(pa[:, None, :] - bar_shifts) <= hw) * sgn                      # (phi, a, N), float32
-        B = (np.abs(pb[:, :, None] - self.shifts) <= hl).astype(np.float32)        # (phi, N, b)
-        bar_cost = bobs.sum() + np.matmul(A, B)                                    # (phi, a, b)
-        self.cost = bar_cost + self.dot_cost[None, :, :] + const                  # (phi, a, b)
+    # Dot: cost over the (a, b) grid, pixels near the circle only; summed per robot by a one-hot product.
+    rr = np.hypot(al, ac)
+    near = np.abs(rr - r) <= band
+    const = np.bincount(rid[(od != (rr <= r)) & ~near], minlength=n)
+    da = al[near][None, None, :] - shifts[:, None, None]
+    db = ac[near][None, None, :] - shifts[None, :, None]
+    miss = ((da * da + db * db <= r * r) != od[near]).astype(np.float32)          # (a, b, N)
+    onehot = (rid[near][:, None] == np.arange(n)).astype(np.float32)               # (N, robot)
+    dot_cost = np.moveaxis(miss @ onehot, 2, 0)                                    # (robot, a, b)
+    # Bar: pixels near the box, cost per (phi, a, b) by matrix products over each robot's pixels.
+    out = np.maximum(np.abs(al - off) - hw, np.abs(ac) - hl)
+    near = np.abs(out) <= band
+    const += np.bincount(rid[(ob != (out <= 0)) & ~near], minlength=n)
+    bal, bac, bobs = al[near], ac[near], ob[near]
+    bounds = np.searchsorted(rid[near], np.arange(n + 1))
+    pa = bal * cos_phis + bac * sin_phis   # (phi, N): along the candidate heading, before the shift
+    pb = bac * cos_phis - bal * sin_phis
+    sgn = np.where(bobs, -1.0, 1.0).astype(np.float32)  # predicted on: +1 if not observed, -1 if observed
+    A = (np.abs(pa[:, None, :] - bar_shifts) <= hw) * sgn                      # (phi, a, N), float32
+    B = (np.abs(pb[:, :, None] - shifts) <= hl).astype(np.float32)             # (phi, N, b)
+    cost = np.empty((n, len(phis), len(shifts), len(shifts)))
+    for j in range(n):
+        lo, hi = bounds[j], bounds[j + 1]
+        cost[j] = np.matmul(A[:, :, lo:hi], B[:, lo:hi, :]) + (bobs[lo:hi].sum() + dot_cost[j] + const[j])
 
-    def estimate(self) -> tuple[float, float, float, float]:
-        """Posterior-mean pose (x, y, phi) and the minimum cost on the grid."""
-        cost = self.cost
-        cmin = float(cost.min())
-        w = np.exp(-self.p.fit_beta * (cost - cmin))
-        w /= w.sum()
-        dphi = float((w.sum(axis=(1, 2)) * self.phis).sum())
-        a = float((w.sum(axis=(0, 2)) * self.shifts).sum())
-        b = float((w.sum(axis=(0, 1)) * self.shifts).sum())
-        c0, s0 = math.cos(self.phi0), math.sin(self.phi0)
-        return self.x0 + a * c0 - b * s0, self.y0 + a * s0 + b * c0, self.phi0 + dphi, cmin
+    # Posterior mean per robot.
+    cmin = cost.min(axis=(1, 2, 3))
+    w = np.exp(-p.fit_beta * (cost - cmin[:, None, None, None]))
+    w /= w.sum(axis=(1, 2, 3), keepdims=True)
+    dphi = (w.sum(axis=(2, 3)) * phis).sum(axis=1)
+    a = (w.sum(axis=(1, 3)) * shifts).sum(axis=1)
+    b = (w.sum(axis=(1, 2)) * shifts).sum(axis=1)
+    c, s = np.cos(phi0), np.sin(phi0)
+    return [(float(x0[j] + a[j] * c[j] - b[j] * s[j]), float(y0[j] + a[j] * s[j] + b[j] * c[j]),
+             float(phi0[j] + dphi[j]), float(cmin[j])) for j in range(n)]
 
 
 def detect(rgb: np.ndarray, camera: CameraModel, params: VisionParams = VisionParams(),
@@ -655,10 +676,11 @@ def refine_ours(det: Detections, params: VisionParams) -> Detections:
     if not det.pending:
         return det
     ours = dict(det.ours)
-    for rid, fit in det.pending.items():
-        start = ours[rid]
-        fx, fy, fphi, miss = _MarkerFit(fit.plane, params, fit.dot_uv, fit.bar_uv,
-                                        start.x, start.y, start.phi).estimate()
+    pending = list(det.pending.items())
+    plane = pending[0][1].plane   # one per frame: every fit of detect() is at the robots' marker height
+    assert all(fit.plane is plane for _, fit in pending), "marker fits of different frames"
+    results = _fit_markers(plane, params, [(fit, ours[rid]) for rid, fit in pending])
+    for (rid, fit), (fx, fy, fphi, miss) in zip(pending, results):
         if miss <= fit.max_mismatch:
             ours[rid] = Pose2D(fx, fy, math.remainder(fphi, 2.0 * math.pi))
     return replace(det, ours=ours, pending={})
