@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 import yaml
 
-from cmsoccer_control.vision import (Detections, Tracker, VisionParams, _components, detect,
+from cmsoccer_control.vision import (Detections, Tracker, VisionParams, _components, _fit_markers, detect,
                                      find_blobs, refine_ours)
 from cmsoccer_msgs_py.field import (BALL_RADIUS, HALF_LENGTH, HALF_WIDTH, ROBOT_RADIUS,
                                     ROBOTS_PER_TEAM, wrap_angle)
@@ -233,6 +233,22 @@ def test_duplicate_id_keeps_one(world, camera):
     det = detect(img, camera)
     assert list(det.ours) == [0] and det.counts["duplicate_ids"] == 1
     assert det.counts["our_dots"] == 2 and det.counts["bars"] == 2
+
+
+def test_marker_fits_of_a_frame_together_equal_each_alone(world, camera):
+    """The fit stacks all robots' pixels into one array: each robot's result is exactly the one it
+    gets when fitted alone, whatever the other robots' windows and pixel counts."""
+    rng = np.random.default_rng(9)
+    params = VisionParams()
+    for _ in range(6):
+        place_scene(world, rng)
+        early = detect(world.render(), camera, refine=False)
+        fits = [(fit, early.ours[rid]) for rid, fit in early.pending.items()]
+        assert len(fits) == ROBOTS_PER_TEAM
+        together = _fit_markers(fits[0][0].plane, params, fits)
+        alone = [_fit_markers(fit.plane, params, [(fit, start)])[0] for fit, start in fits]
+        assert together == alone
+    assert _fit_markers(fits[0][0].plane, params, []) == []
 
 
 def test_refine_later_equals_detect(world, camera):
