@@ -328,8 +328,8 @@ def main():
         print(f"sim seconds per wall second: {rate:.2f} ({(clk[-1][0] - clk[0][0]) / NS:.1f} sim s in "
               f"{(clk[-1][1] - clk[0][1]) / NS:.1f} wall s)")
     g = probe.game
-    keys = ("realtime_overruns", "camera_late", "radio_late", "lead_ms", "lockstep_timeouts", "camera_frames",
-            "radio_packets", "radio_acks")
+    keys = ("realtime_overruns", "camera_late", "radio_late", "timer_early", "lead_ms", "lockstep_timeouts",
+            "camera_frames", "radio_packets", "radio_acks")
     print("sim: " + ", ".join(f"{k} {g.get(k)}" for k in keys if k in g))
     result["sim"] = {k: g.get(k) for k in keys if k in g}
     if cpu0 and cpu1:

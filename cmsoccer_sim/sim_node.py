@@ -9,7 +9,9 @@ Clocks:
   (+ camera_delay), mapped to sim time; one that arrives after that step was
   computed takes effect at the next step computed and is counted
   (`radio_late`), as is a frame published more than 2 ms after its exposure
-  (`camera_late`) or more than a frame period after it (`realtime_overruns`);
+  (`camera_late`) or more than a frame period after it (`realtime_overruns`),
+  and each call of the frame timer before its moment, ignored (`timer_early`:
+  rclpy's EventsExecutor runs a re-armed timer's queued events when it is busy);
 - lockstep: after camera frame k the sim advances only when the radio packet
   answering frame k (its stamp) has arrived, or after lockstep_timeout of wall
   time, which is counted and reported in /game/state. While it waits it
@@ -448,7 +450,7 @@ class SimNode(Node):
                   "lockstep_timeouts": self.stats["lockstep_timeouts"]}
         for k in ("radio_packets", "radio_acks", "radio_dropped", "radio_rejected", "radio_bad_fields",
                   "unsticks", "realtime_overruns", "camera_late", "radio_late", "camera_frames", "camera_dropped",
-                  "ball_hidden"):
+                  "ball_hidden", "timer_early"):
             values[k] = self.stats[k]
         if self.p.clock == "realtime" and self._wall_start is not None:  # maps stamps to CLOCK_MONOTONIC
             values["monotonic_at_sim_zero"] = f"{self._wall_start:.6f}"
