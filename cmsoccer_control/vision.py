@@ -678,7 +678,8 @@ def refine_ours(det: Detections, params: VisionParams) -> Detections:
     ours = dict(det.ours)
     pending = list(det.pending.items())
     plane = pending[0][1].plane   # one per frame: every fit of detect() is at the robots' marker height
-    assert all(fit.plane is plane for _, fit in pending), "marker fits of different frames"
+    if any(fit.plane is not plane for _, fit in pending):
+        raise ValueError("refine_ours: the pending marker fits come from different frames (planes)")
     results = _fit_markers(plane, params, [(fit, ours[rid]) for rid, fit in pending])
     for (rid, fit), (fx, fy, fphi, miss) in zip(pending, results):
         if miss <= fit.max_mismatch:

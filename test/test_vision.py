@@ -247,7 +247,8 @@ def test_marker_fits_of_a_frame_together_equal_each_alone(world, camera):
         assert len(fits) == ROBOTS_PER_TEAM
         together = _fit_markers(fits[0][0].plane, params, fits)
         alone = [_fit_markers(fit.plane, params, [(fit, start)])[0] for fit, start in fits]
-        assert together == alone
+        # equal up to rounding (the plane mapping is one matrix product over all windows at once)
+        assert np.allclose(together, alone, rtol=0.0, atol=1e-12)
     assert _fit_markers(fits[0][0].plane, params, []) == []
 
 
