@@ -25,9 +25,10 @@ written NUL-separated to <run folder>/<node>.cmd (to restart one by hand).
   --keep-going    a node that dies does not stop the others (fault injection);
                   still reported at the end, with a non-zero exit
   --sched S       CPU scheduling of the nodes (default: rt in real time, none in lockstep):
-                  rt runs the sim (the camera) at SCHED_FIFO 15 and the
-                  camera-to-radio path (vision_tracker, the motion_controllers,
-                  radio_bridge) at 10, ahead of every ordinary process and,
+                  rt runs the sim (the camera) at SCHED_FIFO 15 (in lockstep
+                  at 5) and the camera-to-radio path (vision_tracker, the
+                  motion_controllers, radio_bridge) at 10, ahead of every
+                  ordinary process and,
                   in real time, the nodes off it (ball_filter, team, bag_recorder)
                   at nice 10 (in lockstep at SCHED_FIFO 10 too); rt needs
                   CAP_SYS_NICE (without it: nice); nice only the nice 10 part; none
@@ -91,10 +92,12 @@ set_sched() { # set_sched NAME PID: node NAME's --sched priority, set at once (b
   case "$SCHED:$CLOCK:$1" in
     none:*|nice:lockstep:*) ;;
     *:realtime:ball_filter|*:realtime:team|*:realtime:bag_recorder) renice -n 10 -p "$2" >/dev/null ;;
-    # the sim above the path: it is the camera, and a frame rendered late is exposed late for every
-    # stage after it (at 5, below the path, on 2 slow cores 27 % of the frames left more than a frame
-    # period late and end to end p99 was 0.5-0.8 s; at 15: 0-1 % and 26-61 ms; README, latency)
-    rt:*:sim) chrt -a -f -p 15 "$2" ;;
+    # real time: the sim above the path. It is the camera, and a frame rendered late is exposed late
+    # for every stage after it (at 5, below the path, on 2 slow cores 26-28 % of the frames left more
+    # than a frame period late and end to end p99 was 0.5-0.8 s; at 15: 0-1 % and 24-61 ms; README,
+    # latency). Lockstep waits for the path's answer anyway: there it stays at 5, as measured.
+    rt:realtime:sim) chrt -a -f -p 15 "$2" ;;
+    rt:lockstep:sim) chrt -a -f -p 5 "$2" ;;
     rt:*) chrt -a -f -p 10 "$2" ;;
   esac
 }
