@@ -124,10 +124,15 @@ stop_all() {
   STOPPING=1
   local n p alive
   for p in $(all_pids); do kill -INT "$p" 2>/dev/null || true; done
-  for _ in $(seq 50); do  # up to 5 s for a clean exit
+  for i in $(seq 50); do  # up to 5 s for a clean exit
     alive=0
     for p in $(all_pids); do kill -0 "$p" 2>/dev/null && alive=1; done
     [ $alive = 0 ] && return 0  # (a bare return in a trap would return the interrupted wait's 130)
+    # after 2 s the SIGINT again: one that lands while Python is still importing can be swallowed
+    # ("Exception ignored in ... KeyboardInterrupt" from a weakref callback; the node then started
+    # and ran until the SIGKILL, 1 Ctrl-C in 20 on 17 Dec). A node already in the runner only sets
+    # its stop flag again, or ignores it while it is being destroyed.
+    if [ "$i" = 20 ]; then for p in $(all_pids); do kill -INT "$p" 2>/dev/null || true; done; fi
     sleep 0.1
   done
   for n in "${ORDER[@]}"; do
