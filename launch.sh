@@ -84,29 +84,38 @@ declare -A PIDS=() DEAD=()
 ORDER=()
 DIED=()
 STOPPING=0
-set_sched() { # set_sched NAME PID: node NAME's --sched priority, set at once (before python starts its
-  # threads, which inherit it); NAME.cmd stays the plain command line (a node restarted from it runs
-  # at the ordinary priority)
+fifo_of() { # fifo_of NAME: node NAME's SCHED_FIFO priority under --sched rt (nothing: none). The node
+  # takes it itself (the runner, CMSOCCER_SCHED) once it is constructed: set at the process's start,
+  # the imports ran at it, seconds of CPU per node on a slow machine, and starved every ordinary
+  # process, this script's stop loop included. NAME.cmd stays the plain command line (a node
+  # restarted from it runs at the ordinary priority).
   # (lockstep: the nodes off the path keep the path's priority; lockstep waits only for the radio,
   # and at nice 10 the team then made decisions for 13 % of the frames, 178 ms late)
   case "$SCHED:$CLOCK:$1" in
-    none:*|nice:lockstep:*) ;;
-    *:realtime:ball_filter|*:realtime:team|*:realtime:bag_recorder) renice -n 10 -p "$2" >/dev/null ;;
+    rt:realtime:ball_filter|rt:realtime:team|rt:realtime:bag_recorder) ;;
     # real time: the sim above the path. It is the camera, and a frame rendered late is exposed late
     # for every stage after it (at 5, below the path, on 2 slow cores 26-28 % of the frames left more
     # than a frame period late and end to end p99 was 0.5-0.8 s; at 15: 0-1 % and 24-61 ms; README,
     # latency). Lockstep waits for the path's answer anyway: there it stays at 5, as measured.
-    rt:realtime:sim) chrt -a -f -p 15 "$2" ;;
-    rt:lockstep:sim) chrt -a -f -p 5 "$2" ;;
-    rt:*) chrt -a -f -p 10 "$2" ;;
+    rt:realtime:sim) echo 15 ;;
+    rt:lockstep:sim) echo 5 ;;
+    rt:*) echo 10 ;;
+  esac
+}
+set_nice() { # set_nice NAME PID: the nodes off the path at nice 10 in real time, at once (before
+  # python starts its threads, which inherit it)
+  case "$SCHED:$CLOCK:$1" in
+    nice:realtime:ball_filter|nice:realtime:team|nice:realtime:bag_recorder) renice -n 10 -p "$2" >/dev/null ;;
+    rt:realtime:ball_filter|rt:realtime:team|rt:realtime:bag_recorder) renice -n 10 -p "$2" >/dev/null ;;
   esac
 }
 start() { # start NAME MODULE ARGS...: one node, one process, one log, its command line in NAME.cmd
   local name="$1" module="$2"; shift 2
+  local fifo; fifo=$(fifo_of "$name")
   printf '%s\0' python -m "$module" --ros-args "$@" >"$RUN/$name.cmd"
-  python -m "$module" --ros-args "$@" >"$RUN/$name.log" 2>&1 &
+  CMSOCCER_SCHED="${fifo:+fifo:$fifo}" python -m "$module" --ros-args "$@" >"$RUN/$name.log" 2>&1 &
   PIDS[$name]=$!
-  set_sched "$name" "$!" || echo "launch.sh: could not set the --sched $SCHED priority of $name" >&2
+  set_nice "$name" "$!" || echo "launch.sh: could not set the --sched $SCHED priority of $name" >&2
   ORDER+=("$name")
   echo "launch.sh: started $name (pid ${PIDS[$name]}, log $RUN/$name.log)"
 }

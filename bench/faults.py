@@ -178,18 +178,20 @@ def scheduling(pid: int) -> tuple[int, int, int]:
 
 def restart(procs, launch, name, log, sched: tuple[int, int, int]):
     """Start `name` again with launch.sh's command line and the scheduling the killed process had
-    (faulthandler on: see `stuck`). At once, like launch.sh, before Python starts its threads. A
-    replacement at the ordinary priority under SCHED_FIFO neighbours is starved: its commands came
-    late, and those of robots restarted in earlier trials were then replaced by the watchdog's stops."""
-    p = procs.spawn(launch.command(name), log, env=dict(os.environ, PYTHONFAULTHANDLER="1"))
+    (faulthandler on: see `stuck`): SCHED_FIFO as launch.sh gives it (CMSOCCER_SCHED, taken by the
+    node once constructed), a nice value at once. A replacement at the ordinary priority under
+    SCHED_FIFO neighbours is starved: its commands came late, and those of robots restarted in
+    earlier trials were then replaced by the watchdog's stops."""
     policy, priority, nice = sched
-    try:
-        if policy in (os.SCHED_FIFO, os.SCHED_RR):
-            os.sched_setscheduler(p.pid, policy, os.sched_param(priority))
-        elif nice:
+    env = dict(os.environ, PYTHONFAULTHANDLER="1", CMSOCCER_SCHED="")
+    if policy in (os.SCHED_FIFO, os.SCHED_RR):
+        env["CMSOCCER_SCHED"] = f"fifo:{priority}"
+    p = procs.spawn(launch.command(name), log, env=env)
+    if nice:
+        try:
             os.setpriority(os.PRIO_PROCESS, p.pid, nice)
-    except OSError as e:
-        progress(f"{name} restarted at the ordinary priority: {e}")
+        except OSError as e:
+            progress(f"{name} restarted at nice 0: {e}")
     return p
 
 

@@ -8,6 +8,11 @@ the recorder then wrote a summary that counted messages its chunks did not
 hold (1 bag in 20 Ctrl-Cs, bench/faults.py sigint). Once the loop has ended,
 further stop signals are ignored while the node is destroyed.
 
+Scheduling: CMSOCCER_SCHED=fifo:P (launch.sh --sched rt) puts every thread of
+the process at SCHED_FIFO P once the node is constructed, not at the start:
+imports at that priority starved every ordinary process (launch.sh's Ctrl-C
+handling included) on a slow machine.
+
 Executor: rclpy's EventsExecutor (C++, no wait set rebuilt in Python at every
 wake-up). Measured on the full graph in real time (bench/latency.py, A/B):
 CPU of all nodes 126-137 % -> 99-109 % of a core (a 200 Hz timer alone:
@@ -70,6 +75,7 @@ def run(node_factory, prog: str, description: str, params, args=None, extra_args
     node = None
     try:
         node = node_factory(ns) if extra_args is not None else node_factory()
+        _apply_sched(prog)
         done = getattr(node, "done", None)
         single = os.environ.get("CMSOCCER_EXECUTOR") == "single" or getattr(node, "needs_message_info", False)
         executor = SingleThreadedExecutor() if single else EventsExecutor()
@@ -94,6 +100,26 @@ def run(node_factory, prog: str, description: str, params, args=None, extra_args
             node.destroy_node()
         rclpy.try_shutdown()
     return 0
+
+
+def _apply_sched(prog: str) -> None:
+    """CMSOCCER_SCHED=fifo:P (launch.sh --sched rt): every thread of this process to SCHED_FIFO P
+    (threads started later inherit it), once the node is constructed. Set at the process's start
+    instead, the imports ran at that priority (seconds of CPU per node on a slow machine) and
+    starved every ordinary process, launch.sh's Ctrl-C handling included. Unset or empty: nothing."""
+    spec = os.environ.get("CMSOCCER_SCHED", "")
+    if not spec:
+        return
+    try:
+        kind, _, value = spec.partition(":")
+        if kind != "fifo":
+            raise ValueError(f"unknown policy {kind!r} (only fifo:P)")
+        param = os.sched_param(int(value))
+        for tid in os.listdir("/proc/self/task"):
+            os.sched_setscheduler(int(tid), os.SCHED_FIFO, param)
+    except (OSError, ValueError) as e:
+        print(f"[{prog}] CMSOCCER_SCHED={spec} not applied, running at the ordinary priority: {e}",
+              file=sys.stderr)
 
 
 class _StopSignals:
