@@ -521,7 +521,8 @@ def _fit_markers(plane: "_Plane", p: VisionParams, fits: list[tuple["_PendingFit
     x0 = np.array([s.x for _, s in fits])
     y0 = np.array([s.y for _, s in fits])
     phi0 = np.array([s.phi for _, s in fits])
-    c0, s0 = np.cos(phi0)[rid], np.sin(phi0)[rid]
+    cos0, sin0 = np.cos(phi0), np.sin(phi0)
+    c0, s0 = cos0[rid], sin0[rid]
     rx, ry = xy[:, 0] - x0[rid], xy[:, 1] - y0[rid]
     al, ac = rx * c0 + ry * s0, ry * c0 - rx * s0     # in the frame of each robot's start heading
 
@@ -557,8 +558,7 @@ def _fit_markers(plane: "_Plane", p: VisionParams, fits: list[tuple["_PendingFit
     dphi = (w.sum(axis=(2, 3)) * phis).sum(axis=1)
     a = (w.sum(axis=(1, 3)) * shifts).sum(axis=1)
     b = (w.sum(axis=(1, 2)) * shifts).sum(axis=1)
-    c, s = np.cos(phi0), np.sin(phi0)
-    return [(float(x0[j] + a[j] * c[j] - b[j] * s[j]), float(y0[j] + a[j] * s[j] + b[j] * c[j]),
+    return [(float(x0[j] + a[j] * cos0[j] - b[j] * sin0[j]), float(y0[j] + a[j] * sin0[j] + b[j] * cos0[j]),
              float(phi0[j] + dphi[j]), float(cmin[j])) for j in range(n)]
 
 
