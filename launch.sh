@@ -105,8 +105,8 @@ fifo_of() { # fifo_of NAME: node NAME's SCHED_FIFO priority under --sched rt (no
 set_nice() { # set_nice NAME PID: the nodes off the path at nice 10 in real time, at once (before
   # python starts its threads, which inherit it)
   case "$SCHED:$CLOCK:$1" in
-    nice:realtime:ball_filter|nice:realtime:team|nice:realtime:bag_recorder) renice -n 10 -p "$2" >/dev/null ;;
-    rt:realtime:ball_filter|rt:realtime:team|rt:realtime:bag_recorder) renice -n 10 -p "$2" >/dev/null ;;
+    none:*) ;;
+    *:realtime:ball_filter|*:realtime:team|*:realtime:bag_recorder) renice -n 10 -p "$2" >/dev/null ;;
   esac
 }
 start() { # start NAME MODULE ARGS...: one node, one process, one log, its command line in NAME.cmd
