@@ -11,7 +11,8 @@ Clocks:
   (`radio_late`), as is a frame published more than 2 ms after its exposure
   (`camera_late`) or more than a frame period after it (`realtime_overruns`),
   and each call of the frame timer before its moment, ignored (`timer_early`:
-  rclpy's EventsExecutor runs a re-armed timer's queued events when it is busy);
+  rclpy's EventsExecutor runs a re-armed timer's queued events when it is busy;
+  lockstep's timeout timer has the same guard and count);
 - lockstep: after camera frame k the sim advances only when the radio packet
   answering frame k (its stamp) has arrived, or after lockstep_timeout of wall
   time, which is counted and reported in /game/state. While it waits it
@@ -156,6 +157,7 @@ class SimNode(Node):
         self._step = 0              # physics steps done of the frame in progress
         self._state_ns = 0          # stamp of the last frame whose /clock is out
         self._precomputed = None    # lockstep: the next frame, computed while waiting for an answer
+        self._timeout_due = 0.0     # lockstep: CLOCK_MONOTONIC second the wait for an answer times out
         self.done = Future()
         self._started = False
         self._kickoff()
@@ -441,6 +443,7 @@ class SimNode(Node):
 
     def _await_answer(self) -> None:
         self.awaiting = {t: self.sim_ns for t in self.radio_teams}
+        self._timeout_due = time.monotonic() + self.p.lockstep_timeout
         self._timeout_timer.reset()
 
     def game_state(self):
@@ -482,6 +485,12 @@ class SimNode(Node):
             self._lockstep_next()
 
     def _on_lockstep_timeout(self) -> None:
+        if time.monotonic() < self._timeout_due - EARLY_SLACK:
+            # A call left over from before the timer was reset for this frame (rclpy's
+            # EventsExecutor runs a timer's events queued while it was busy, as in real time):
+            # this frame's wait has not timed out, so it neither counts nor advances.
+            self.stats["timer_early"] += 1
+            return
         self._timeout_timer.cancel()
         if self.awaiting:
             self.stats["lockstep_timeouts"] += 1

@@ -214,3 +214,19 @@ def test_real_time_timer_calls_before_their_moment_change_nothing(executor, spin
     ahead = (sim.sim_ns - sim._sim_now_ns()) / NS
     assert ahead <= sim.lead.lead + sim.frame_dt_ns / NS
     assert sim.stats["timer_early"] >= 30
+
+
+def test_lockstep_timeout_calls_before_their_moment_change_nothing(executor, spin, ros_context):
+    # The same EventsExecutor behaviour for lockstep's answer timeout: a call left over from an
+    # earlier frame's wait (here made directly, 40 in a row, 2 s before any wait can time out)
+    # must neither count a timeout nor advance a frame without its answer.
+    sim, bridge = run_sim(executor, spin, ros_context, until=0.5)
+    frame = sim.frame
+    for _ in range(40):
+        sim._on_lockstep_timeout()
+    assert sim.frame == frame
+    assert sim.stats["lockstep_timeouts"] == 0
+    assert sim.stats["timer_early"] == 40
+    until = bridge.sim_time() + 0.5
+    assert spin(lambda: bridge.sim_time() >= until, timeout=20.0)
+    assert sim.stats["lockstep_timeouts"] == 0
