@@ -299,6 +299,22 @@ class Probe(Node):
         lag = [(t - (self.zero + p.stamp_ns / NS / self.rtf)) * 1e3 for t, p in list(self.packets) if t0 <= t <= t1]
         return (float(np.median(lag)), float(np.percentile(lag, 95))) if lag else (float("nan"),) * 2
 
+    def replaced_events(self, t0: float, t1: float, robots) -> list[str]:
+        """Each command of `robots` replaced in the full packets that arrived in [t0, t1], as
+        "robot@ms after t0 (its command for that frame came N ms after the packet, or never)":
+        a late controller shows as a positive N, a packet sent before the command was due as none."""
+        out = []
+        for t, p in list(self.packets):
+            if not t0 <= t <= t1 or p.ack_only:
+                continue
+            for i in robots:
+                if self.own(p, i):
+                    continue
+                came = [a for a, ns, *_ in list(self.cmds[i]) if abs(ns - p.stamp_ns) <= 1]
+                late = f"{(came[0] - t) * 1e3:+.0f} ms" if came else "never"
+                out.append(f"{i}@{(t - t0) * 1e3:.0f} ms (its command {late})")
+        return out
+
     def replaced(self, t0: float, t1: float, robots) -> tuple[int, int]:
         """(commands of `robots` in the full packets that arrived in [t0, t1] that were not their own, all)."""
         pk = [p for t, p in list(self.packets) if t0 <= t <= t1 and not p.ack_only]
@@ -453,7 +469,12 @@ def controller_trials(procs, tmp, a):
             stays = stop is not None and all(speed(p.commands[victim]) == 0.0 for t, p in down if t >= stop[0])
             rest = probe.at_rest_by(victim, s_kill, s_kill + 2 * NS)
             base = probe.replaced(t_kill - a.down, t_kill, others)
-            during = probe.replaced(t_kill, time.monotonic(), others)
+            t_now = time.monotonic()
+            during = probe.replaced(t_kill, t_now, others)
+            for when, t0, t1 in (("before the kill", t_kill - a.down, t_kill), ("while down", t_kill, t_now)):
+                events = probe.replaced_events(t0, t1, others)
+                if events:
+                    progress(f"trial {k + 1}: others' commands replaced {when}: " + ", ".join(events))
             lag = probe.lag_ms(t_kill - a.down, time.monotonic())
 
             t_restart = time.monotonic()
