@@ -485,11 +485,7 @@ class SimNode(Node):
             self._lockstep_next()
 
     def _on_lockstep_timeout(self) -> None:
-        if time.monotonic() < self._timeout_due - EARLY_SLACK:
-            # A call left over from before the timer was reset for this frame (rclpy's
-            # EventsExecutor runs a timer's events queued while it was busy, as in real time):
-            # this frame's wait has not timed out, so it neither counts nor advances.
-            self.stats["timer_early"] += 1
+        if self._called_early(self._timeout_due):  # this frame's wait has not timed out: no count, no advance
             return
         self._timeout_timer.cancel()
         if self.awaiting:
@@ -522,6 +518,15 @@ class SimNode(Node):
         self._rt_timer.timer_period_ns = max(1000, round((wall - time.monotonic()) * NS))
         self._rt_timer.reset()
 
+    def _called_early(self, due: float) -> bool:
+        """A timer callback before its CLOCK_MONOTONIC moment `due` (counted in `timer_early`): a
+        call left over from before the timer was re-armed. rclpy's EventsExecutor queues a timer's
+        events while the node is busy and then runs them all, one after another."""
+        if time.monotonic() < due - EARLY_SLACK:
+            self.stats["timer_early"] += 1
+            return True
+        return False
+
     def _exposure(self, ns: int) -> float:
         return realtime.exposure_wall(self._wall_start, ns, self.p.real_time_factor)
 
@@ -530,12 +535,9 @@ class SimNode(Node):
         if self.done.done():
             self._rt_timer.cancel()
             return
-        if time.monotonic() < self._due - EARLY_SLACK:
-            # Not due yet: a call left over from before the timer was re-armed. rclpy's
-            # EventsExecutor queues a timer's events while it is busy and runs them all, so
-            # when the graph was short of CPU the callback ran several times in a row and,
+        if self._called_early(self._due):
+            # When the graph was short of CPU the callback ran several times in a row and,
             # without this check, published frames up to 0.55 s before their exposure.
-            self.stats["timer_early"] += 1
             self._at(self._due)
             return
         if self._ready is None:
