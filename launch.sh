@@ -84,6 +84,10 @@ declare -A PIDS=() DEAD=()
 ORDER=()
 DIED=()
 STOPPING=0
+off_path() { # off_path NAME: a node whose output is not on the camera-to-radio path
+  case "$1" in ball_filter|team|bag_recorder) return 0 ;; esac
+  return 1
+}
 fifo_of() { # fifo_of NAME: node NAME's SCHED_FIFO priority under --sched rt (nothing: none). The node
   # takes it itself (the runner, CMSOCCER_SCHED) once it is constructed: set at the process's start,
   # the imports ran at it, seconds of CPU per node on a slow machine, and starved every ordinary
@@ -91,23 +95,21 @@ fifo_of() { # fifo_of NAME: node NAME's SCHED_FIFO priority under --sched rt (no
   # restarted from it runs at the ordinary priority).
   # (lockstep: the nodes off the path keep the path's priority; lockstep waits only for the radio,
   # and at nice 10 the team then made decisions for 13 % of the frames, 178 ms late)
-  case "$SCHED:$CLOCK:$1" in
-    rt:realtime:ball_filter|rt:realtime:team|rt:realtime:bag_recorder) ;;
+  [ "$SCHED" = rt ] || return 0
+  if [ "$CLOCK" = realtime ] && off_path "$1"; then return 0; fi  # at nice 10 (set_nice)
+  case "$CLOCK:$1" in
     # real time: the sim above the path. It is the camera, and a frame rendered late is exposed late
     # for every stage after it (at 5, below the path, on 2 slow cores 26-28 % of the frames left more
     # than a frame period late and end to end p99 was 0.5-0.8 s; at 15: 0-1 % and 24-61 ms; README,
     # latency). Lockstep waits for the path's answer anyway: there it stays at 5, as measured.
-    rt:realtime:sim) echo 15 ;;
-    rt:lockstep:sim) echo 5 ;;
-    rt:*) echo 10 ;;
+    realtime:sim) echo 15 ;;
+    lockstep:sim) echo 5 ;;
+    *) echo 10 ;;
   esac
 }
-set_nice() { # set_nice NAME PID: the nodes off the path at nice 10 in real time, at once (before
-  # python starts its threads, which inherit it)
-  case "$SCHED:$CLOCK:$1" in
-    none:*) ;;
-    *:realtime:ball_filter|*:realtime:team|*:realtime:bag_recorder) renice -n 10 -p "$2" >/dev/null ;;
-  esac
+set_nice() { # set_nice NAME PID: the nodes off the path at nice 10 in real time (--sched nice or rt), at
+  # once (before python starts its threads, which inherit it)
+  if [ "$SCHED" != none ] && [ "$CLOCK" = realtime ] && off_path "$1"; then renice -n 10 -p "$2" >/dev/null; fi
 }
 start() { # start NAME MODULE ARGS...: one node, one process, one log, its command line in NAME.cmd
   local name="$1" module="$2"; shift 2
