@@ -299,14 +299,16 @@ class Probe(Node):
         lag = [(t - (self.zero + p.stamp_ns / NS / self.rtf)) * 1e3 for t, p in list(self.packets) if t0 <= t <= t1]
         return (float(np.median(lag)), float(np.percentile(lag, 95))) if lag else (float("nan"),) * 2
 
+    def _arrived(self, t0: float, t1: float):
+        """(arrival, packet) of the full packets that arrived in [t0, t1] (wall)."""
+        return [(t, p) for t, p in list(self.packets) if t0 <= t <= t1 and not p.ack_only]
+
     def replaced_events(self, t0: float, t1: float, robots) -> list[str]:
         """Each command of `robots` replaced in the full packets that arrived in [t0, t1], as
         "robot@ms after t0 (its command for that frame came N ms after the packet, or never)":
         a late controller shows as a positive N, a packet sent before the command was due as none."""
         out = []
-        for t, p in list(self.packets):
-            if not t0 <= t <= t1 or p.ack_only:
-                continue
+        for t, p in self._arrived(t0, t1):
             for i in robots:
                 if self.own(p, i):
                     continue
@@ -317,7 +319,7 @@ class Probe(Node):
 
     def replaced(self, t0: float, t1: float, robots) -> tuple[int, int]:
         """(commands of `robots` in the full packets that arrived in [t0, t1] that were not their own, all)."""
-        pk = [p for t, p in list(self.packets) if t0 <= t <= t1 and not p.ack_only]
+        pk = [p for _, p in self._arrived(t0, t1)]
         return sum(not self.own(p, i) for p in pk for i in robots), len(pk) * len(robots)
 
 
@@ -475,7 +477,7 @@ def controller_trials(procs, tmp, a):
                 events = probe.replaced_events(t0, t1, others)
                 if events:
                     progress(f"trial {k + 1}: others' commands replaced {when}: " + ", ".join(events))
-            lag = probe.lag_ms(t_kill - a.down, time.monotonic())
+            lag = probe.lag_ms(t_kill - a.down, t_now)
 
             t_restart = time.monotonic()
             s_restart = probe.sim_ns_at(t_restart)
