@@ -119,7 +119,7 @@ def play(selector: str, seconds: float, seed: int, team_kw: dict, opponent: str 
                     world.set_wheels(ours, i, vl, vr)
             world.step()
         bx, by, bvx, bvy = world.ball_state()
-        for action in ref.update(t + DT, bx, by, math.hypot(bvx, bvy)):
+        for action in ref.update(t + DT, bx, by):
             if action == "goal":
                 goals.append((k, ref.last_scorer))
             if action == "kickoff":

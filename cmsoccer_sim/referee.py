@@ -49,8 +49,12 @@ def free_point(ball_xy, robots_xy) -> tuple[float, float]:
 class RefereeParams:
     goal_pause: float = 1.0        # s between a goal and the kickoff
     kickoff_pause: float = 0.5     # s robots stand still after the restart
-    stuck_time: float = 10.0       # s without ball motion before it is moved
-    stuck_speed: float = 0.02      # m/s, below this the ball counts as still
+    stuck_time: float = 10.0       # s the ball stays near one spot before it is moved
+    # m: the ball counts as still while it stays within this distance of the spot where it
+    # came to rest. A distance, not a speed: a ball squeezed between robots and a wall
+    # jitters (0.0001-0.027 m/s in one such deadlock), and each jitter above a speed
+    # threshold restarted the wait, so the match stood still for minutes.
+    stuck_radius: float = 0.05
 
 
 @dataclass
@@ -66,14 +70,15 @@ class Referee:
     phase: str = KICKOFF
     phase_since: float = 0.0
     still_since: float = 0.0
+    still_at: tuple[float, float] | None = None
     last_scorer: str | None = None
 
-    def update(self, t: float, ball_x: float, ball_y: float, ball_speed: float) -> list[str]:
+    def update(self, t: float, ball_x: float, ball_y: float) -> list[str]:
         """Returns actions among 'goal', 'kickoff' (reset positions), 'start', 'unstick'."""
         prm, actions = self.params, []
         if self.phase == KICKOFF and t - self.phase_since >= prm.kickoff_pause:
             self._enter(RUNNING, t)
-            self.still_since = t
+            self._rest(t, ball_x, ball_y)
             actions.append("start")
         elif self.phase == RUNNING:
             scorer = goal_scored(ball_x, ball_y)
@@ -82,15 +87,18 @@ class Referee:
                 self.last_scorer = scorer
                 self._enter(GOAL, t)
                 actions.append("goal")
-            elif ball_speed > prm.stuck_speed:
-                self.still_since = t
+            elif self.still_at is None or math.dist(self.still_at, (ball_x, ball_y)) > prm.stuck_radius:
+                self._rest(t, ball_x, ball_y)
             elif t - self.still_since >= prm.stuck_time:
-                self.still_since = t
+                self.still_at = None   # the ball is moved: it rests anew where it is put
                 actions.append("unstick")
         elif self.phase == GOAL and t - self.phase_since >= prm.goal_pause:
             self._enter(KICKOFF, t)
             actions.append("kickoff")
         return actions
+
+    def _rest(self, t: float, ball_x: float, ball_y: float) -> None:
+        self.still_since, self.still_at = t, (float(ball_x), float(ball_y))
 
     def _enter(self, phase: str, t: float) -> None:
         self.phase, self.phase_since = phase, t

@@ -227,8 +227,8 @@ class SimNode(Node):
         self.world.place_ball(0.0, 0.0)
 
     def _referee(self, t: float) -> None:
-        bx, by, vx, vy = self.world.ball_state()
-        for action in self.ref.update(t, bx, by, math.hypot(vx, vy)):
+        bx, by, _, _ = self.world.ball_state()
+        for action in self.ref.update(t, bx, by):
             if action == "goal":
                 self.get_logger().info(f"GOAL for {self.ref.last_scorer} at t={t:.1f} s: "
                                        f"yellow {self.ref.score['yellow']} - blue {self.ref.score['blue']}")
@@ -239,7 +239,8 @@ class SimNode(Node):
                 fx, fy = referee.free_point((bx, by), robots)
                 self.world.place_ball(fx, fy)
                 self.stats["unsticks"] += 1
-                self.get_logger().info(f"ball still for {self.p.stuck_time:g} s: moved to ({fx:.2f}, {fy:.2f})")
+                self.get_logger().info(f"ball within {self.ref.params.stuck_radius:g} m of one spot for "
+                                       f"{self.p.stuck_time:g} s: moved to ({fx:.2f}, {fy:.2f})")
 
     def _opponent_commands(self) -> None:
         if self.p.opponent in ("none", "radio"):
