@@ -2,7 +2,7 @@
 
     python bench/quick_match.py [--minutes 10] [--seeds 1-16] [--jobs 2] [--selectors paper,always_shoot,pass_nearest]
                                 [--team k=v ...] [--prob k=v ...] [--ctrl k=v ...] [--opponent mix]
-                                [--png docs/img/bench_quick_match.png] [--plot-goals /tmp/goals.png]
+                                [--png docs/img/bench_quick_match.png] [--plot-goals /tmp/goals.png] [--outcomes]
     python bench/quick_match.py --from-output RUN.txt [RUN2.txt ...] [--png ...]
 
 The same pybullet world, referee, scripted opponent and pure functions as the
@@ -16,6 +16,10 @@ one frame gives a different match): read the mean goal difference over many
 seeds and its standard error, which the last table prints. --from-output
 plays nothing: it reads the per-match tables that earlier runs printed
 (saved output) and prints their totals and chart together.
+--outcomes also prints, per selector, the predicted Pr_pass and Pr_shoot of the
+passes and shots the active robot carried out against what became of them
+(received, kept by the team, scored; match_stats.decision_outcomes): the data
+for calibrating the heuristics' parameters.
 """
 from __future__ import annotations
 
@@ -77,6 +81,7 @@ def play(selector: str, seconds: float, seed: int, team_kw: dict, opponent: str 
     goals: list = []
     roles_log: list = []
     actions: dict = {}
+    decisions: list = []   # the chosen action of every planning frame (match_stats.Decision)
     roles_now = "-" * ROBOTS_PER_TEAM
     t_wall = time.monotonic()
     for k in range(n_frames):
@@ -98,6 +103,8 @@ def play(selector: str, seconds: float, seed: int, team_kw: dict, opponent: str 
                 c = plan.candidates[plan.chosen]
                 kind = c.action if math.cos(c.theta_star) >= 0 else c.action + " back"
                 actions[kind] = actions.get(kind, 0) + 1
+                decisions.append(match_stats.Decision(t, c.attacker, c.action, c.receiver,
+                                                      c.pr_shoot if c.pr_pass is None else c.pr_pass))
             pending = {}
             keys = list(world.robots)   # every robot's position and velocity, read once a frame
             xy = np.array([world.robot_pose(*key)[:2] for key in keys])
@@ -133,9 +140,11 @@ def play(selector: str, seconds: float, seed: int, team_kw: dict, opponent: str 
                      f"blue {ref.score['blue']} ({time.monotonic() - t_wall:.0f} s wall)")
     world.close()
     st = match_stats.match_stats(t_log, ball_log, robots_log)
+    scored = [(k + 1) * DT for k, team in goals if team == ours]
+    outcomes = match_stats.decision_outcomes(match_stats.touches(t_log, ball_log, robots_log), decisions, ours, scored)
     return dict(selector=selector, seed=seed, score=dict(ref.score), stats=st, duration=seconds,
                 wall=time.monotonic() - t_wall, goals=goals, log=(t_log, ball_log, robots_log), roles=roles_log,
-                actions=actions)
+                actions=actions, outcomes=[(d.action, d.pr, result) for d, result in outcomes])
 
 
 def plot_goals(r: dict, path, before: float = 4.0, most: int = 6) -> None:
@@ -165,6 +174,28 @@ def plot_goals(r: dict, path, before: float = 4.0, most: int = 6) -> None:
     fig.tight_layout()
     fig.savefig(path, dpi=80)
     progress(f"wrote {path}")
+
+
+def print_outcomes(results, sels) -> None:
+    """Predicted against observed for the actions carried out (match_stats.decision_outcomes):
+    Pr_pass against the passes the receiver got (and the team kept), Pr_shoot against the
+    shots that scored."""
+    for sel in sels:
+        out = [o for r in results if r["selector"] == sel for o in r["outcomes"]]
+        passes = [(p, res) for action, p, res in out if action == "pass"]
+        shots = [(p, res) for action, p, res in out if action == "shoot"]
+        counts = ", ".join(f"{k} {sum(res == k for _, res in passes)}" for k in match_stats.PASS_RESULTS)
+        print(f"\n{sel}: {len(passes)} passes carried out ({counts}), {len(shots)} shots "
+              f"({sum(res == 'scored' for _, res in shots)} scored)\n")
+        kept = match_stats.calibration([(p, res in ("received", "team-mate")) for p, res in passes])
+        rows = [[f"{lo:.1f}-{hi:.1f}", n, f"{m:.2f}", f"{o:.2f}", f"{k[4]:.2f}"]
+                for (lo, hi, n, m, o), k in zip(match_stats.calibration([(p, res == "received") for p, res in passes]),
+                                                kept) if n]
+        print(table(["Pr_pass", "passes", "mean Pr_pass", "received", "kept by the team"], rows))
+        rows = [[f"{lo:.1f}-{hi:.1f}", n, f"{m:.2f}", f"{o:.2f}"]
+                for lo, hi, n, m, o in match_stats.calibration([(p, res == "scored") for p, res in shots]) if n]
+        print()
+        print(table(["Pr_shoot", "shots", "mean Pr_shoot", "scored"], rows))
 
 
 def seed_list(text: str) -> list[int]:
@@ -230,6 +261,8 @@ def main():
     ap.add_argument("--png", default="", help="bar chart of the totals (e.g. docs/img/bench_quick_match.png)")
     ap.add_argument("--from-output", nargs="+", default=[], metavar="FILE",
                     help="play nothing: the totals (and --png) from the per-match tables these earlier runs printed")
+    ap.add_argument("--outcomes", action="store_true",
+                    help="also print Pr_pass and Pr_shoot against what became of the passes and shots carried out")
     ap.add_argument("--team", nargs="*", default=[], help="TeamParams overrides k=v")
     ap.add_argument("--prob", nargs="*", default=[], help="ProbabilityParams overrides k=v")
     ap.add_argument("--ctrl", nargs="*", default=[], help="ControlParams overrides k=v")
@@ -273,6 +306,8 @@ def main():
     print()
     print(table(["selector", "matches", "goals for", "against", "diff / 10 min (mean +- s.e.)"],
                 [[t["selector"], t["n"], t["gf"], t["ga"], f"{t['mean']:+.2f} +- {t['se']:.2f}"] for t in totals]))
+    if a.outcomes and not a.from_output:
+        print_outcomes(results, sels)
     if a.png:
         plt = pyplot()
         fig, ax = plt.subplots(figsize=(6, 3.2))

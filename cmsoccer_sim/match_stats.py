@@ -89,6 +89,74 @@ def match_stats(t, ball, robots: dict, touch_margin: float = 0.01, shot_window: 
     return st
 
 
+@dataclass(frozen=True)
+class Decision:
+    """The team's chosen action in one planning frame: t (s), the active robot, 'shoot' or
+    'pass', the receiver (None for a shot) and the predicted probability of the action
+    (Pr_pass for a pass, Pr_shoot for a shot)."""
+
+    t: float
+    attacker: int
+    action: str
+    receiver: int | None
+    pr: float
+
+
+PASS_RESULTS = ("received", "team-mate", "lost", "none")
+SHOT_RESULTS = ("scored", "missed")
+
+
+def decision_outcomes(ts: list[Touch], decisions: list[Decision], team: str, goal_times: list[float],
+                      horizon: float = 3.0) -> list[tuple[Decision, str]]:
+    """What became of each action the team carried out, for calibrating Pr_pass and Pr_shoot.
+
+    ts: the touches (`touches`), decisions: time-ordered, goal_times: the moments `team`
+    scored. An action is carried out at a release: a touch by one of `team`'s robots whose
+    next touch is by another robot (or that is the last). It counts if the decision in
+    effect at that touch (the latest with t <= the touch) names the touching robot as
+    attacker; touches by the others (pressers, defenders) are left out. The result:
+
+    - a pass: the next touch within `horizon` s by the receiver ('received'), by another
+      team-mate ('team-mate'), by an opponent ('lost'), or none ('none');
+    - a shot: 'scored' if `team` scores within `horizon` s with no opponent touch before the
+      goal, else 'missed'.
+    """
+    out = []
+    times = [d.t for d in decisions]
+    for i, x in enumerate(ts):
+        nxt = ts[i + 1] if i + 1 < len(ts) else None
+        if x.team != team or (nxt is not None and (nxt.team, nxt.robot) == (x.team, x.robot)):
+            continue
+        k = int(np.searchsorted(times, x.t, side="right")) - 1
+        if k < 0 or decisions[k].attacker != x.robot:
+            continue
+        d = decisions[k]
+        nxt = nxt if nxt is not None and nxt.t - x.t <= horizon else None
+        if d.action == "pass":
+            result = ("none" if nxt is None else "lost" if nxt.team != team
+                      else "received" if nxt.robot == d.receiver else "team-mate")
+        else:
+            first_opp = next((y.t for y in ts[i + 1:] if y.team != team), np.inf)
+            scored = any(x.t < g <= min(x.t + horizon, first_opp) for g in goal_times)
+            result = "scored" if scored else "missed"
+        out.append((d, result))
+    return out
+
+
+def calibration(pairs, edges=(0.0, 0.2, 0.4, 0.6, 0.8, 1.0)) -> list[tuple[float, float, int, float, float]]:
+    """Predicted against observed: pairs of (predicted probability, success bool) binned by
+    `edges` (the last bin includes its upper edge); rows (lo, hi, n, mean predicted,
+    observed rate), empty bins with NaN means."""
+    p = np.array([q for q, _ in pairs], float)
+    ok = np.array([bool(s) for _, s in pairs], float)
+    rows = []
+    for j, (lo, hi) in enumerate(zip(edges, edges[1:])):
+        m = (p >= lo) & ((p < hi) | ((j == len(edges) - 2) & (p <= hi)))
+        n = int(m.sum())
+        rows.append((lo, hi, n, float(p[m].mean()) if n else float("nan"), float(ok[m].mean()) if n else float("nan")))
+    return rows
+
+
 def at_rest_from(truth, robot: int, t0_ns: int, t1_ns: int, window_ns: int = 100_000_000,
                  tol: float = 0.002, tol_phi: float = 0.02):
     """The first truth stamp in [t0_ns, t1_ns] from which `robot` moves less than `tol` m and turns

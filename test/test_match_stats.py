@@ -49,3 +49,31 @@ def test_at_rest_from_finds_the_first_stop():
     assert at_rest_from(truth, 1, 0, 29 * 33 * ms) == 0
     assert at_rest_from(truth, 0, 0, 5 * 33 * ms) is None      # still moving in the asked range
     assert at_rest_from(truth[:12], 0, 0, 29 * 33 * ms) is None   # the truth ends before the window
+
+
+def test_decision_outcomes_judge_only_the_active_robots_releases():
+    from cmsoccer_sim.match_stats import Decision, Touch, decision_outcomes
+    ts = [Touch(1.0, "yellow", 1), Touch(1.5, "yellow", 1),   # robot 1 dribbles, then releases at 1.5
+          Touch(2.0, "yellow", 2),                            # robot 2 receives, and releases (a shot)
+          Touch(4.0, "yellow", 3),                            # robot 3 was not the active robot: left out
+          Touch(5.0, "yellow", 4), Touch(5.5, "blue", 0),     # robot 4's pass is lost
+          Touch(7.0, "yellow", 1)]                            # robot 1's pass reaches nobody
+    decisions = [Decision(0.9, 1, "pass", 2, 0.7), Decision(1.9, 2, "shoot", None, 0.4),
+                 Decision(3.9, 1, "shoot", None, 0.3), Decision(4.9, 4, "pass", 1, 0.6),
+                 Decision(6.9, 1, "pass", 4, 0.5)]
+    out = decision_outcomes(ts, decisions, "yellow", goal_times=[2.8])
+    assert [(d.attacker, d.action, r) for d, r in out] == [
+        (1, "pass", "received"), (2, "shoot", "scored"), (4, "pass", "lost"), (1, "pass", "none")]
+    # an opponent touch before the goal: the shot did not score
+    out = decision_outcomes([Touch(2.0, "yellow", 2), Touch(2.5, "blue", 1)],
+                            [Decision(1.9, 2, "shoot", None, 0.4)], "yellow", goal_times=[2.8])
+    assert [r for _, r in out] == ["missed"]
+
+
+def test_calibration_bins_predicted_against_observed():
+    from cmsoccer_sim.match_stats import calibration
+    rows = calibration([(0.1, False), (0.15, True), (0.9, True), (1.0, True)], edges=(0.0, 0.5, 1.0))
+    assert rows[0][:3] == (0.0, 0.5, 2) and abs(rows[0][3] - 0.125) < 1e-12 and rows[0][4] == 0.5
+    assert rows[1][2] == 2 and rows[1][4] == 1.0       # 1.0 falls in the last bin
+    empty = calibration([], edges=(0.0, 1.0))
+    assert empty[0][2] == 0 and np.isnan(empty[0][3])
