@@ -118,8 +118,9 @@ def decision_outcomes(ts: list[Touch], decisions: list[Decision], team: str, goa
 
     - a pass: the next touch within `horizon` s by the receiver ('received'), by another
       team-mate ('team-mate'), by an opponent ('lost'), or none ('none');
-    - a shot: 'scored' if `team` scores within `horizon` s with no opponent touch before the
-      goal, else 'missed'.
+    - a shot: 'scored' if `team` scores after the touch and before the next touch by anyone
+      (the shot was the last touch before the goal), else 'missed'. No horizon: the ball is
+      pushed, not kicked, and a touch that dribbles it into the goal can last seconds.
     """
     out = []
     times = [d.t for d in decisions]
@@ -131,14 +132,13 @@ def decision_outcomes(ts: list[Touch], decisions: list[Decision], team: str, goa
         if k < 0 or decisions[k].attacker != x.robot:
             continue
         d = decisions[k]
-        nxt = nxt if nxt is not None and nxt.t - x.t <= horizon else None
         if d.action == "pass":
+            nxt = nxt if nxt is not None and nxt.t - x.t <= horizon else None
             result = ("none" if nxt is None else "lost" if nxt.team != team
                       else "received" if nxt.robot == d.receiver else "team-mate")
         else:
-            first_opp = next((y.t for y in ts[i + 1:] if y.team != team), np.inf)
-            scored = any(x.t < g <= min(x.t + horizon, first_opp) for g in goal_times)
-            result = "scored" if scored else "missed"
+            end = nxt.t if nxt is not None else np.inf
+            result = "scored" if any(x.t < g <= end for g in goal_times) else "missed"
         out.append((d, result))
     return out
 
