@@ -107,7 +107,7 @@ SHOT_RESULTS = ("scored", "missed")
 
 
 def decision_outcomes(ts: list[Touch], decisions: list[Decision], team: str, goal_times: list[float],
-                      horizon: float = 3.0) -> list[tuple[Decision, str]]:
+                      horizon: float = 3.0, shot_horizon: float = 5.0) -> list[tuple[Decision, str]]:
     """What became of each action the team carried out, for calibrating Pr_pass and Pr_shoot.
 
     ts: the touches (`touches`), decisions: time-ordered, goal_times: the moments `team`
@@ -118,9 +118,11 @@ def decision_outcomes(ts: list[Touch], decisions: list[Decision], team: str, goa
 
     - a pass: the next touch within `horizon` s by the receiver ('received'), by another
       team-mate ('team-mate'), by an opponent ('lost'), or none ('none');
-    - a shot: 'scored' if `team` scores after the touch and before the next touch by anyone
-      (the shot was the last touch before the goal), else 'missed'. No horizon: the ball is
-      pushed, not kicked, and a touch that dribbles it into the goal can last seconds.
+    - a shot: 'scored' if `team` scores within `shot_horizon` s of the touch and before the
+      next touch by one of its robots, else 'missed'. Opponents' touches do not end it: in
+      most goals the opponent's goalie touched the ball last (5 of 6 in seeds 209-210). The
+      horizon is longer than a pass's: the ball is pushed, not kicked, and a touch that
+      dribbles it into the goal lasts seconds.
     """
     out = []
     times = [d.t for d in decisions]
@@ -137,7 +139,8 @@ def decision_outcomes(ts: list[Touch], decisions: list[Decision], team: str, goa
             result = ("none" if nxt is None else "lost" if nxt.team != team
                       else "received" if nxt.robot == d.receiver else "team-mate")
         else:
-            end = nxt.t if nxt is not None else np.inf
+            ours = next((y.t for y in ts[i + 1:] if y.team == team), np.inf)
+            end = min(x.t + shot_horizon, ours)
             result = "scored" if any(x.t < g <= end for g in goal_times) else "missed"
         out.append((d, result))
     return out

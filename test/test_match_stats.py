@@ -64,9 +64,16 @@ def test_decision_outcomes_judge_only_the_active_robots_releases():
     out = decision_outcomes(ts, decisions, "yellow", goal_times=[2.8])
     assert [(d.attacker, d.action, r) for d, r in out] == [
         (1, "pass", "received"), (2, "shoot", "scored"), (4, "pass", "lost"), (1, "pass", "none")]
-    # an opponent touch before the goal: the shot did not score
-    out = decision_outcomes([Touch(2.0, "yellow", 2), Touch(2.5, "blue", 1)],
+    # the opponent's goalie touching the shot on its way in does not take the goal away ...
+    out = decision_outcomes([Touch(2.0, "yellow", 2), Touch(2.5, "blue", 0)],
                             [Decision(1.9, 2, "shoot", None, 0.4)], "yellow", goal_times=[2.8])
+    assert [r for _, r in out] == ["scored"]
+    # ... a team-mate's touch before the goal does (the goal is that touch's), and so does a goal too late
+    out = decision_outcomes([Touch(2.0, "yellow", 2), Touch(2.5, "yellow", 3)],
+                            [Decision(1.9, 2, "shoot", None, 0.4)], "yellow", goal_times=[2.8])
+    assert [r for _, r in out] == ["missed"]       # (robot 3 was not the active robot)
+    out = decision_outcomes([Touch(2.0, "yellow", 2)], [Decision(1.9, 2, "shoot", None, 0.4)], "yellow",
+                            goal_times=[7.5], shot_horizon=5.0)
     assert [r for _, r in out] == ["missed"]
 
 
