@@ -125,7 +125,7 @@ def play(selector: str, seconds: float, seed: int, team_kw: dict, opponent: str 
                 for i, (vl, vr) in pending.items():
                     world.set_wheels(ours, i, vl, vr)
             world.step()
-        bx, by, bvx, bvy = world.ball_state()
+        bx, by, _, _ = world.ball_state()
         for action in ref.update(t + DT, bx, by):
             if action == "goal":
                 goals.append((k, ref.last_scorer))
@@ -139,9 +139,10 @@ def play(selector: str, seconds: float, seed: int, team_kw: dict, opponent: str 
             progress(f"{selector} seed {seed}: {t / 60:.0f} min, yellow {ref.score['yellow']} - "
                      f"blue {ref.score['blue']} ({time.monotonic() - t_wall:.0f} s wall)")
     world.close()
-    st = match_stats.match_stats(t_log, ball_log, robots_log)
+    ts = match_stats.touches(t_log, ball_log, robots_log)   # once, for both
+    st = match_stats.match_stats(t_log, ball_log, robots_log, ts=ts)
     scored = [(k + 1) * DT for k, team in goals if team == ours]
-    outcomes = match_stats.decision_outcomes(match_stats.touches(t_log, ball_log, robots_log), decisions, ours, scored)
+    outcomes = match_stats.decision_outcomes(ts, decisions, ours, scored)
     return dict(selector=selector, seed=seed, score=dict(ref.score), stats=st, duration=seconds,
                 wall=time.monotonic() - t_wall, goals=goals, log=(t_log, ball_log, robots_log), roles=roles_log,
                 actions=actions, outcomes=[(d.action, d.pr, result) for d, result in outcomes])

@@ -70,10 +70,12 @@ def _is_shot(team, k, t, ball, shot_window, shot_speed) -> bool:
 
 
 def match_stats(t, ball, robots: dict, touch_margin: float = 0.01, shot_window: float = 0.3,
-                shot_speed: float = 0.3) -> MatchStats:
+                shot_speed: float = 0.3, ts: list[Touch] | None = None) -> MatchStats:
+    """ts: these frames' touches if the caller has already found them (`touches` with the
+    same `touch_margin`), else they are found here."""
     t, ball = np.asarray(t, float), np.asarray(ball, float)
     st = MatchStats(duration=float(t[-1] - t[0]) if len(t) > 1 else 0.0)
-    ts = touches(t, ball, robots, touch_margin)
+    ts = touches(t, ball, robots, touch_margin) if ts is None else ts
     for a, b in zip(ts, ts[1:]):
         if (a.team, a.robot) != (b.team, b.robot):
             st.passes[a.team] += 1
@@ -103,7 +105,6 @@ class Decision:
 
 
 PASS_RESULTS = ("received", "team-mate", "lost", "none")
-SHOT_RESULTS = ("scored", "missed")
 
 
 def decision_outcomes(ts: list[Touch], decisions: list[Decision], team: str, goal_times: list[float],

@@ -240,7 +240,7 @@ class SimNode(Node):
                 self.world.place_ball(fx, fy)
                 self.stats["unsticks"] += 1
                 self.get_logger().info(f"ball within {self.ref.params.stuck_radius:g} m of one spot for "
-                                       f"{self.p.stuck_time:g} s: moved to ({fx:.2f}, {fy:.2f})")
+                                       f"{self.ref.params.stuck_time:g} s: moved to ({fx:.2f}, {fy:.2f})")
 
     def _opponent_commands(self) -> None:
         if self.p.opponent in ("none", "radio"):
