@@ -3,6 +3,7 @@
     python bench/quick_match.py [--minutes 10] [--seeds 1-16] [--jobs 2] [--selectors paper,always_shoot,pass_nearest]
                                 [--team k=v ...] [--prob k=v ...] [--ctrl k=v ...] [--opponent mix]
                                 [--png docs/img/bench_quick_match.png] [--plot-goals /tmp/goals.png] [--outcomes]
+                                [--outcomes-csv runs/shots.csv]
     python bench/quick_match.py --from-output RUN.txt [RUN2.txt ...] [--png ...]
 
 The same pybullet world, referee, scripted opponent and pure functions as the
@@ -24,6 +25,7 @@ for calibrating the heuristics' parameters.
 from __future__ import annotations
 
 import argparse
+import csv
 import dataclasses
 import math
 import re
@@ -38,9 +40,9 @@ from common import parse_value, progress, pyplot, table  # noqa: I001
 from cmsoccer_control.ball_filter import predict_trajectory
 from cmsoccer_control.motion import ControlParams, control_step, lead_obstacles
 from cmsoccer_control.team_plan import DT, TeamParams, plan_frame
-from cmsoccer_control.team_play import HysteresisSelector, ProbabilityParams
+from cmsoccer_control.team_play import HysteresisSelector, ProbabilityParams, shoot_direction, shot_features
 from cmsoccer_control.weights import load_weights
-from cmsoccer_msgs_py.field import HALF_LENGTH, HALF_WIDTH, ROBOTS_PER_TEAM, other_team
+from cmsoccer_msgs_py.field import HALF_LENGTH, HALF_WIDTH, ROBOTS_PER_TEAM, goal_attacked_by, other_team
 from cmsoccer_msgs_py.paths import config_file
 from cmsoccer_sim import match_stats, opponents, referee
 from cmsoccer_sim.world import World, WorldParams
@@ -63,6 +65,7 @@ def play(selector: str, seconds: float, seed: int, team_kw: dict, opponent: str 
     tp = TeamParams(team=ours, selector=selector, **team_kw)
     prob = ProbabilityParams.from_dict(prob_kw)
     ref = referee.Referee(referee.RefereeParams())
+    goal = goal_attacked_by(ours)
     steps = max(1, round(DT / world.params.physics_dt))
 
     def kickoff():
@@ -103,8 +106,12 @@ def play(selector: str, seconds: float, seed: int, team_kw: dict, opponent: str 
                 c = plan.candidates[plan.chosen]
                 kind = c.action if math.cos(c.theta_star) >= 0 else c.action + " back"
                 actions[kind] = actions.get(kind, 0) + 1
+                w = d = math.nan
+                if c.action == "shoot":   # the features Pr_shoot came from, for --outcomes-csv
+                    aim = shoot_direction((bx, by), goal, opp_xy, robot_radius=prob.opponent_radius)
+                    w, d = shot_features((bx, by), goal, aim)
                 decisions.append(match_stats.Decision(t, c.attacker, c.action, c.receiver,
-                                                      c.pr_shoot if c.pr_pass is None else c.pr_pass))
+                                                      c.pr_shoot if c.pr_pass is None else c.pr_pass, w, d))
             pending = {}
             keys = list(world.robots)   # every robot's position and velocity, read once a frame
             xy = np.array([world.robot_pose(*key)[:2] for key in keys])
@@ -145,7 +152,7 @@ def play(selector: str, seconds: float, seed: int, team_kw: dict, opponent: str 
     outcomes = match_stats.decision_outcomes(ts, decisions, ours, scored)
     return dict(selector=selector, seed=seed, score=dict(ref.score), stats=st, duration=seconds,
                 wall=time.monotonic() - t_wall, goals=goals, log=(t_log, ball_log, robots_log), roles=roles_log,
-                actions=actions, outcomes=[(d.action, d.pr, result) for d, result in outcomes])
+                actions=actions, outcomes=[(d.action, d.pr, result, d.width, d.distance) for d, result in outcomes])
 
 
 def plot_goals(r: dict, path, before: float = 4.0, most: int = 6) -> None:
@@ -183,8 +190,8 @@ def print_outcomes(results, sels) -> None:
     shots that scored."""
     for sel in sels:
         out = [o for r in results if r["selector"] == sel for o in r["outcomes"]]
-        passes = [(p, res) for action, p, res in out if action == "pass"]
-        shots = [(p, res) for action, p, res in out if action == "shoot"]
+        passes = [(p, res) for action, p, res, *_ in out if action == "pass"]
+        shots = [(p, res) for action, p, res, *_ in out if action == "shoot"]
         counts = ", ".join(f"{k} {sum(res == k for _, res in passes)}" for k in match_stats.PASS_RESULTS)
         print(f"\n{sel}: {len(passes)} passes carried out ({counts}), {len(shots)} shots "
               f"({sum(res == 'scored' for _, res in shots)} scored)\n")
@@ -197,6 +204,17 @@ def print_outcomes(results, sels) -> None:
                 for lo, hi, n, m, o in match_stats.calibration([(p, res == "scored") for p, res in shots]) if n]
         print()
         print(table(["Pr_shoot", "shots", "mean Pr_shoot", "scored"], rows))
+
+
+def write_outcomes_csv(path, results) -> None:
+    """One row per carried-out action of every match (see --outcomes)."""
+    with open(path, "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["selector", "seed", "action", "pr", "result", "width", "distance"])
+        for r in results:
+            for action, p, res, width, dist in r["outcomes"]:
+                w.writerow([r["selector"], r["seed"], action, f"{p:.4f}", res, f"{width:.4f}", f"{dist:.4f}"])
+    progress(f"wrote {path}")
 
 
 def seed_list(text: str) -> list[int]:
@@ -264,6 +282,9 @@ def main():
                     help="play nothing: the totals (and --png) from the per-match tables these earlier runs printed")
     ap.add_argument("--outcomes", action="store_true",
                     help="also print Pr_pass and Pr_shoot against what became of the passes and shots carried out")
+    ap.add_argument("--outcomes-csv", default="", metavar="FILE",
+                    help="write every carried-out action (selector, seed, action, pr, result, w, D) to FILE, "
+                         "the input of bench/fit_pr_shoot.py")
     ap.add_argument("--team", nargs="*", default=[], help="TeamParams overrides k=v")
     ap.add_argument("--prob", nargs="*", default=[], help="ProbabilityParams overrides k=v")
     ap.add_argument("--ctrl", nargs="*", default=[], help="ControlParams overrides k=v")
@@ -309,6 +330,8 @@ def main():
                 [[t["selector"], t["n"], t["gf"], t["ga"], f"{t['mean']:+.2f} +- {t['se']:.2f}"] for t in totals]))
     if a.outcomes and not a.from_output:
         print_outcomes(results, sels)
+    if a.outcomes_csv and not a.from_output:
+        write_outcomes_csv(a.outcomes_csv, results)
     if a.png:
         plt = pyplot()
         fig, ax = plt.subplots(figsize=(6, 3.2))

@@ -43,6 +43,8 @@ __all__ = [
     "pass_direction",
     "ProbabilityParams",
     "pr_shoot",
+    "pr_shoot_from",
+    "shot_features",
     "pr_pass",
     "Candidate",
     "action_values",
@@ -324,16 +326,38 @@ class ProbabilityParams:
         return cls(**kwargs)
 
 
-def _pr_shoot_from_aim(aim: ShotAim, ball, goal: Goal, params: ProbabilityParams) -> float:
+def pr_shoot_from(width, distance, params: ProbabilityParams = ProbabilityParams()):
+    """`pr_shoot`'s formula from its two features: the open width w (rad) and the distance D (m)
+    from the ball to the goal centre (scalars or numpy arrays of the same shape).
+
+        a = 1 - exp(-w / shoot_width_ref)  (0 for w <= 0)
+        Pr_shoot = shoot_max * (shoot_blocked + (1 - shoot_blocked) a)
+                             * exp(-max(0, D - shoot_dist_free) / shoot_dist_scale)
+
+    clipped to [0, 1]. Split out of `pr_shoot` so that its parameters can be fitted to shot
+    outcomes (`pr_fit`) without recomputing the geometry for every trial.
+    """
+    w = np.asarray(width, float)
+    d = np.asarray(distance, float)
+    p_angle = np.where(w > 0.0, 1.0 - np.exp(-np.maximum(w, 0.0) / params.shoot_width_ref), 0.0)
+    p_angle = params.shoot_blocked + (1.0 - params.shoot_blocked) * p_angle
+    p_dist = np.exp(-np.maximum(0.0, d - params.shoot_dist_free) / params.shoot_dist_scale)
+    p = np.clip(params.shoot_max * p_angle * p_dist, 0.0, 1.0)
+    return float(p) if p.ndim == 0 else p
+
+
+def shot_features(ball, goal: Goal, aim: ShotAim) -> tuple[float, float]:
+    """(w, D) of a shot from `ball`: the open width of `aim` and the distance to the goal centre."""
     bx, by = _xy(ball)
+    cx, cy = goal.centre
+    return float(aim.width), math.hypot(cx - bx, cy - by)
+
+
+def _pr_shoot_from_aim(aim: ShotAim, ball, goal: Goal, params: ProbabilityParams) -> float:
+    bx, _ = _xy(ball)
     if _goal_outward_sign(goal) * (bx - goal.x) >= 0.0:
         return 0.0                                   # on or behind the goal line
-    cx, cy = goal.centre
-    dist = math.hypot(cx - bx, cy - by)
-    p_angle = 1.0 - math.exp(-aim.width / params.shoot_width_ref) if aim.width > 0.0 else 0.0
-    p_angle = params.shoot_blocked + (1.0 - params.shoot_blocked) * p_angle
-    p_dist = math.exp(-max(0.0, dist - params.shoot_dist_free) / params.shoot_dist_scale)
-    return min(1.0, max(0.0, params.shoot_max * p_angle * p_dist))
+    return pr_shoot_from(*shot_features(ball, goal, aim), params)
 
 
 def pr_shoot(ball, goal: Goal, opponents, params: ProbabilityParams = ProbabilityParams()) -> float:
