@@ -1,0 +1,99 @@
+"""Fitting `pr_shoot`'s parameters to shot outcomes (maximum likelihood). Pure numpy, no ROS.
+
+The paper (4.2) leaves the success probabilities to "a heuristic function". Ours
+(`team_play.pr_shoot`) has five parameters set by judgement; the quick matches
+(`bench/quick_match.py --outcomes-csv`) record for every shot carried out its two
+features, the open width w and the distance D, and whether it scored. With
+
+    p_i = team_play.pr_shoot_from(w_i, D_i, params)
+
+the log-likelihood of the outcomes y_i in {0, 1} is
+
+    log L = sum_i y_i log p_i + (1 - y_i) log(1 - p_i)
+
+(`log_likelihood`, p clipped to [EPS, 1 - EPS]), and `fit_pr_shoot` returns the
+parameters on a grid that maximise it. Only the shape parameters change which
+action the team selects: shoot_max multiplies every Value alike (Value_shoot and
+Value_pass each hold one Pr_shoot), so it only makes the numbers calibrated.
+"""
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+from typing import Mapping, Sequence
+
+import numpy as np
+
+from cmsoccer_control.team_play import ProbabilityParams, pr_shoot_from
+
+__all__ = ["EPS", "DEFAULT_GRID", "ShootFit", "log_likelihood", "fit_pr_shoot"]
+
+EPS = 1e-6
+
+# The searched values of each shape parameter (shoot_max is searched for every combination).
+DEFAULT_GRID: Mapping[str, Sequence[float]] = {
+    "shoot_width_ref": tuple(np.geomspace(0.02, 1.0, 12)),
+    "shoot_dist_free": (0.0, 0.25, 0.5, 0.75, 1.0, 1.5),
+    "shoot_dist_scale": tuple(np.geomspace(0.1, 5.0, 14)),
+    "shoot_blocked": (0.0, 0.05, 0.1, 0.2, 0.3, 0.5),
+    "shoot_max": tuple(np.geomspace(0.02, 1.0, 36)),
+}
+
+
+@dataclass(frozen=True)
+class ShootFit:
+    """The best parameters found, their log-likelihood, and the defaults' for comparison."""
+
+    params: ProbabilityParams
+    log_l: float
+    log_l_base: float
+    n: int
+    scored: int
+
+
+def log_likelihood(p, y) -> float:
+    """sum y log p + (1 - y) log (1 - p), with p clipped to [EPS, 1 - EPS]."""
+    p = np.clip(np.asarray(p, float), EPS, 1.0 - EPS)
+    y = np.asarray(y, float)
+    return float(np.sum(y * np.log(p) + (1.0 - y) * np.log1p(-p)))
+
+
+def fit_pr_shoot(width, distance, scored, base: ProbabilityParams = ProbabilityParams(),
+                 grid: Mapping[str, Sequence[float]] = DEFAULT_GRID) -> ShootFit:
+    """The grid point of (shoot_width_ref, shoot_dist_free, shoot_dist_scale, shoot_blocked,
+    shoot_max) with the largest log-likelihood of the outcomes `scored` (bools) of shots with
+    features `width` (rad) and `distance` (m). The pass parameters stay those of `base`.
+    A parameter missing from `grid` keeps its `base` value. Raises ValueError on no shots or
+    on arrays of different lengths."""
+    w = np.asarray(width, float)
+    d = np.asarray(distance, float)
+    y = np.asarray(scored, bool)
+    if not (w.shape == d.shape == y.shape) or w.ndim != 1:
+        raise ValueError(f"width, distance and scored must be 1-D of one length, got {w.shape}, {d.shape}, {y.shape}")
+    if len(w) == 0:
+        raise ValueError("no shots to fit")
+    ok = np.isfinite(w) & np.isfinite(d)
+    w, d, y = w[ok], d[ok], y[ok].astype(float)
+
+    def values(name):
+        return tuple(grid.get(name, (getattr(base, name),)))
+
+    maxes = np.asarray(values("shoot_max"), float)[:, None]
+    best, best_l = base, -np.inf
+    for wr in values("shoot_width_ref"):
+        for df in values("shoot_dist_free"):
+            for ds in values("shoot_dist_scale"):
+                for b in values("shoot_blocked"):
+                    shape = pr_shoot_from(w, d, dataclasses.replace(base, shoot_width_ref=wr, shoot_dist_free=df,
+                                                                     shoot_dist_scale=ds, shoot_blocked=b,
+                                                                     shoot_max=1.0))
+                    p = np.clip(maxes * shape[None, :], EPS, 1.0 - EPS)
+                    ll = (y * np.log(p) + (1.0 - y) * np.log1p(-p)).sum(axis=1)
+                    k = int(np.argmax(ll))
+                    if ll[k] > best_l:
+                        best_l = float(ll[k])
+                        best = dataclasses.replace(base, shoot_width_ref=float(wr), shoot_dist_free=float(df),
+                                                   shoot_dist_scale=float(ds), shoot_blocked=float(b),
+                                                   shoot_max=float(maxes[k, 0]))
+    return ShootFit(params=best, log_l=best_l, log_l_base=log_likelihood(pr_shoot_from(w, d, base), y),
+                    n=int(len(y)), scored=int(y.sum()))

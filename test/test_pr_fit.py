@@ -1,0 +1,83 @@
+"""Tests of cmsoccer_control.pr_fit (pr_shoot's parameters fitted to shot outcomes) and of
+team_play.pr_shoot_from / shot_features, the formula it fits."""
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from cmsoccer_control.pr_fit import fit_pr_shoot, log_likelihood
+from cmsoccer_control.team_play import ProbabilityParams, pr_shoot, pr_shoot_from, shoot_direction, shot_features
+from cmsoccer_msgs_py.field import goal_attacked_by
+
+GOAL = goal_attacked_by("yellow")
+SMALL_GRID = {
+    "shoot_width_ref": (0.05, 0.15, 0.5),
+    "shoot_dist_free": (0.0, 0.5),
+    "shoot_dist_scale": (0.3, 1.0, 3.0),
+    "shoot_blocked": (0.0, 0.3),
+    "shoot_max": (0.1, 0.3, 0.6, 0.95),
+}
+
+
+def synthetic_shots(truth: ProbabilityParams, n: int, seed: int = 0):
+    rng = np.random.default_rng(seed)
+    w = rng.uniform(0.0, 0.6, n) * (rng.random(n) > 0.2)     # a fifth fully blocked
+    d = rng.uniform(0.2, 3.5, n)
+    return w, d, rng.random(n) < pr_shoot_from(w, d, truth)
+
+
+def test_pr_shoot_from_is_pr_shoot_on_its_features():
+    opponents = np.array([[1.0, 0.05], [0.6, -0.3]])
+    for ball in ((0.0, 0.0), (0.8, 0.4), (1.2, -0.1), (-1.0, 0.6)):
+        aim = shoot_direction(ball, GOAL, opponents)
+        w, d = shot_features(ball, GOAL, aim)
+        assert d == pytest.approx(math.hypot(GOAL.centre[0] - ball[0], GOAL.centre[1] - ball[1]))
+        assert pr_shoot_from(w, d) == pytest.approx(pr_shoot(ball, GOAL, opponents))
+
+
+def test_pr_shoot_from_takes_arrays():
+    w, d = np.array([0.0, 0.1, 0.4]), np.array([2.0, 1.0, 0.3])
+    p = pr_shoot_from(w, d)
+    assert p.shape == (3,)
+    assert all(p[k] == pytest.approx(pr_shoot_from(float(w[k]), float(d[k]))) for k in range(3))
+    assert p[0] == pytest.approx(0.95 * 0.3 * math.exp(-1.5 / 1.5))   # blocked: shoot_blocked
+
+
+def test_log_likelihood():
+    assert log_likelihood([0.5, 0.5], [1, 0]) == pytest.approx(2 * math.log(0.5))
+    assert log_likelihood([1.0], [0]) == pytest.approx(math.log(1e-6))   # clipped, finite
+
+
+def test_fit_is_at_least_as_likely_as_the_truth_and_the_defaults():
+    truth = dataclasses.replace(ProbabilityParams(), shoot_width_ref=0.05, shoot_dist_free=0.0,
+                                shoot_dist_scale=0.3, shoot_blocked=0.0, shoot_max=0.6)
+    w, d, y = synthetic_shots(truth, 3000)
+    fit = fit_pr_shoot(w, d, y, grid=SMALL_GRID)
+    assert fit.n == 3000 and fit.scored == int(y.sum())
+    assert fit.log_l >= log_likelihood(pr_shoot_from(w, d, truth), y) - 1e-9
+    assert fit.log_l > fit.log_l_base
+    # a steep truth, well sampled: the fit finds its distance scale and its blocked factor
+    assert fit.params.shoot_dist_scale == 0.3
+    assert fit.params.shoot_blocked == 0.0
+    # the pass parameters are untouched
+    assert fit.params.pass_max == ProbabilityParams().pass_max
+
+
+def test_fit_keeps_parameters_missing_from_the_grid():
+    w, d, y = synthetic_shots(ProbabilityParams(), 500, seed=1)
+    base = dataclasses.replace(ProbabilityParams(), shoot_blocked=0.25)
+    fit = fit_pr_shoot(w, d, y, base=base, grid={"shoot_max": (0.5, 0.95)})
+    assert fit.params.shoot_blocked == 0.25
+    assert fit.params.shoot_width_ref == base.shoot_width_ref
+    assert fit.params.shoot_max in (0.5, 0.95)
+
+
+def test_fit_skips_unrecorded_features_and_rejects_bad_input():
+    w, d, y = synthetic_shots(ProbabilityParams(), 200, seed=2)
+    w[:10] = np.nan
+    assert fit_pr_shoot(w, d, y, grid=SMALL_GRID).n == 190
+    with pytest.raises(ValueError, match="one length"):
+        fit_pr_shoot(w, d[:-1], y)
+    with pytest.raises(ValueError, match="no shots"):
+        fit_pr_shoot([], [], [])
