@@ -35,7 +35,7 @@ DEFAULT_GRID: Mapping[str, Sequence[float]] = {
     "shoot_width_ref": tuple(np.geomspace(0.02, 1.0, 12)),
     "shoot_dist_free": (0.0, 0.25, 0.5, 0.75, 1.0, 1.5),
     "shoot_dist_scale": tuple(np.geomspace(0.1, 5.0, 14)),
-    "shoot_blocked": (0.0, 0.05, 0.1, 0.2, 0.3, 0.5),
+    "shoot_blocked": (0.0, 0.05, 0.1, 0.2, 0.3, 0.5, 0.7, 1.0),
     "shoot_max": tuple(np.geomspace(0.02, 1.0, 36)),
 }
 
