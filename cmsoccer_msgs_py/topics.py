@@ -115,15 +115,6 @@ def all_topics(team: str = "yellow") -> list[Topic]:
     return fixed + per_robot + [TEAM_DECISION]
 
 
-def answer_path(team: str = "yellow") -> list[Topic]:
-    """The topics between the camera and the radio that the answer to a frame flows through
-    (vision, ball filter, team, controllers). The sim's lockstep start waits while one of them
-    has a subscriber but no publisher: a node on the path is up before the one that feeds it."""
-    _check_team(team)
-    fixed = [VISION_BALL, vision_team("yellow"), vision_team("blue"), BALL_STATE, BALL_PREDICTION]
-    return fixed + [t for i in range(ROBOTS_PER_TEAM) for t in (robot_target(team, i), robot_cmd_vel(team, i))]
-
-
 def latency_stages(team: str = "yellow") -> list[tuple[str, Topic]]:
     """(stage, the topic of its output) along the camera-to-radio path, as cmsoccer_sim.latency names
     them: every message on these carries its camera frame's stamp (the radio's inside its packet)."""

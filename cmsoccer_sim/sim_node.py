@@ -117,8 +117,8 @@ PARAMS = [
     Param("goal_pause", 1.0, "s between a goal and the kickoff", 0.0, 10.0),
     Param("stuck_time", 10.0, "s a still ball waits before it is moved to a free point", 0.5, 600.0),
     Param("publish_truth", True, "publish /sim/truth/* (evaluation only)"),
-    Param("start_delay", 0.2, "wall s between the graph being matched (radio publisher, camera subscribers, every "
-          "subscribed topic on the answer path published; at most 10 s of waiting) and the first frame", 0.0, 60.0),
+    Param("start_delay", 0.2, "wall s between the graph being matched (radio publisher, camera subscribers; at most 10 s "
+          "of waiting) and the first frame", 0.0, 60.0),
 ]
 
 DESCRIPTION = "pybullet field, 10 differential-drive robots, ball, 30 Hz overhead camera, radio receiver, referee"
@@ -465,16 +465,9 @@ class SimNode(Node):
                 values["answer_windows_slow"] = self.stats["answer_windows_slow"]
         return convert.diagnostic_status("cmsoccer/game", self.ref.phase, values, hardware_id="sim")
 
-    def _unfed(self) -> list[str]:
-        """Topics on the answer path that something subscribes to but nothing publishes yet."""
-        return [t.name for t in topics.answer_path(self.team)
-                if self.count_subscribers(t.name) > 0 and self.count_publishers(t.name) == 0]
-
     def _graph_matched(self) -> bool:
-        # The radio and the camera's subscribers, and no node on the path between them waiting for
-        # one not yet discovered (17 Dec: 3 start-up timeouts in a whole-graph match without this).
         return (self.count_publishers(topics.RADIO_TX.name) > 0 and self.pub_image.get_subscription_count() > 0
-                and self.pub_info.get_subscription_count() > 0 and not self._unfed())
+                and self.pub_info.get_subscription_count() > 0)
 
     def _lockstep_start(self) -> None:
         # Wait (up to 10 s) until a radio publisher and the camera's subscribers
@@ -484,8 +477,7 @@ class SimNode(Node):
         if not matched and self._start_checks * max(self.p.start_delay, 0.01) < 10.0:
             return
         if not matched:
-            self.get_logger().warning("lockstep: starting without a radio publisher or camera subscriber, or with "
-                                      f"topics subscribed but not published: {', '.join(self._unfed()) or 'none'}")
+            self.get_logger().warning("lockstep: starting without a radio publisher or camera subscriber")
         self._start_timer.cancel()
         if self._lockstep_publish(self._compose()):  # frame 0 at t = 0
             self._await_answer()
@@ -516,8 +508,7 @@ class SimNode(Node):
         if not matched and self._start_checks * 0.05 < 10.0:
             return
         if not matched:
-            self.get_logger().warning("realtime: starting without a radio publisher or camera subscriber, or with "
-                                      f"topics subscribed but not published: {', '.join(self._unfed()) or 'none'}")
+            self.get_logger().warning("realtime: starting without a radio publisher or camera subscriber")
         self._start_timer.cancel()
         self._wall_start = time.monotonic() + self.p.start_delay
         self._at(self._wall_start - self.lead.lead)

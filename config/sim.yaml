@@ -65,5 +65,5 @@
     stuck_time: 10.0
     # publish /sim/truth/* (evaluation only)
     publish_truth: true
-    # wall s between the graph being matched (radio publisher, camera subscribers, every subscribed topic on the answer path published; at most 10 s of waiting) and the first frame [0.0, 60.0]
+    # wall s between the graph being matched (radio publisher, camera subscribers; at most 10 s of waiting) and the first frame [0.0, 60.0]
     start_delay: 0.2

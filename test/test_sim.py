@@ -167,28 +167,6 @@ def test_two_lockstep_runs_with_one_seed_are_identical(executor, spin, ros_conte
     assert a[:n] != c[:n]
 
 
-def test_lockstep_starts_only_when_every_subscribed_topic_on_the_answer_path_is_published(
-        executor, spin, ros_context):
-    # A node of the path (here: one that listens to /ball/state) is up before the ball filter
-    # that feeds it: frames sent now could not be answered, so lockstep holds frame 0.
-    listener = Node("test_team_stand_in", context=ros_context)
-    t = topics.BALL_STATE
-    listener.create_subscription(t.type, t.name, lambda m: None, t.qos)
-    sim = SimNode(context=ros_context, parameter_overrides=sim_params(start_delay=0.05))
-    bridge = Bridge(ros_context)
-    for node in (listener, sim, bridge):
-        executor.add_node(node)
-    assert spin(lambda: getattr(sim, "_start_checks", 0) >= 8)
-    assert sim._unfed() == [t.name]
-    assert bridge.frames == []
-    feeder = Node("test_ball_filter_stand_in", context=ros_context)
-    feeder.create_publisher(t.type, t.name, t.qos)
-    executor.add_node(feeder)
-    assert spin(lambda: bridge.sim_time() >= 0.5, timeout=60.0)
-    assert sim._unfed() == []
-    assert sim.stats["lockstep_timeouts"] == 0
-
-
 def test_malformed_packets_leave_the_sim_running(executor, spin, ros_context):
     good = radio.encode(radio.RadioPacket("yellow", 1, 0, (radio.WheelCommand(0, 0.1, 0.1),)))
     bad_crc = bytearray(good)
