@@ -213,7 +213,7 @@ def write_outcomes_csv(path, results) -> None:
         w.writerow(["selector", "seed", "action", "pr", "result", "width", "distance"])
         for r in results:
             for action, p, res, width, dist in r["outcomes"]:
-                w.writerow([r["selector"], r["seed"], action, f"{p:.4f}", res, f"{width:.4f}", f"{dist:.4f}"])
+                w.writerow([r["selector"], r["seed"], action, f"{p:.4f}", res, f"{width:.6g}", f"{dist:.6g}"])
     progress(f"wrote {path}")
 
 

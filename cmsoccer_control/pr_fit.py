@@ -70,10 +70,10 @@ def fit_pr_shoot(width, distance, scored, base: ProbabilityParams = ProbabilityP
     y = np.asarray(scored, bool)
     if not (w.shape == d.shape == y.shape) or w.ndim != 1:
         raise ValueError(f"width, distance and scored must be 1-D of one length, got {w.shape}, {d.shape}, {y.shape}")
-    if len(w) == 0:
-        raise ValueError("no shots to fit")
     ok = np.isfinite(w) & np.isfinite(d)
     w, d, y = w[ok], d[ok], y[ok].astype(float)
+    if len(w) == 0:
+        raise ValueError("no shots to fit (none with finite features)")
 
     def values(name):
         return tuple(grid.get(name, (getattr(base, name),)))

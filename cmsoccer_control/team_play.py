@@ -347,17 +347,20 @@ def pr_shoot_from(width, distance, params: ProbabilityParams = ProbabilityParams
 
 
 def shot_features(ball, goal: Goal, aim: ShotAim) -> tuple[float, float]:
-    """(w, D) of a shot from `ball`: the open width of `aim` and the distance to the goal centre."""
+    """(w, D) of a shot from `ball`: the open width of `aim` and the distance to the goal centre;
+    (nan, nan) for a ball on or behind the goal line, where `pr_shoot` is 0 whatever its parameters."""
     bx, by = _xy(ball)
+    if _goal_outward_sign(goal) * (bx - goal.x) >= 0.0:
+        return math.nan, math.nan
     cx, cy = goal.centre
     return float(aim.width), math.hypot(cx - bx, cy - by)
 
 
 def _pr_shoot_from_aim(aim: ShotAim, ball, goal: Goal, params: ProbabilityParams) -> float:
-    bx, _ = _xy(ball)
-    if _goal_outward_sign(goal) * (bx - goal.x) >= 0.0:
+    w, d = shot_features(ball, goal, aim)
+    if math.isnan(d):
         return 0.0                                   # on or behind the goal line
-    return pr_shoot_from(*shot_features(ball, goal, aim), params)
+    return pr_shoot_from(w, d, params)
 
 
 def pr_shoot(ball, goal: Goal, opponents, params: ProbabilityParams = ProbabilityParams()) -> float:

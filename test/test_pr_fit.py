@@ -34,6 +34,10 @@ def test_pr_shoot_from_is_pr_shoot_on_its_features():
         w, d = shot_features(ball, GOAL, aim)
         assert d == pytest.approx(math.hypot(GOAL.centre[0] - ball[0], GOAL.centre[1] - ball[1]))
         assert pr_shoot_from(w, d) == pytest.approx(pr_shoot(ball, GOAL, opponents))
+    for ball in ((GOAL.x, 0.0), (GOAL.x + 0.05, 0.1)):   # on and behind the goal line: no features, Pr 0
+        aim = shoot_direction(ball, GOAL, opponents)
+        assert all(math.isnan(f) for f in shot_features(ball, GOAL, aim))
+        assert pr_shoot(ball, GOAL, opponents) == 0.0
 
 
 def test_pr_shoot_from_takes_arrays():
@@ -81,3 +85,5 @@ def test_fit_skips_unrecorded_features_and_rejects_bad_input():
         fit_pr_shoot(w, d[:-1], y)
     with pytest.raises(ValueError, match="no shots"):
         fit_pr_shoot([], [], [])
+    with pytest.raises(ValueError, match="no shots"):
+        fit_pr_shoot([math.nan], [1.0], [True])
