@@ -106,12 +106,8 @@ def play(selector: str, seconds: float, seed: int, team_kw: dict, opponent: str 
                 c = plan.candidates[plan.chosen]
                 kind = c.action if math.cos(c.theta_star) >= 0 else c.action + " back"
                 actions[kind] = actions.get(kind, 0) + 1
-                w = d = math.nan
-                if c.action == "shoot":   # the features Pr_shoot came from, for --outcomes-csv
-                    aim = shoot_direction((bx, by), goal, opp_xy, robot_radius=prob.opponent_radius)
-                    w, d = shot_features((bx, by), goal, aim)
                 decisions.append(match_stats.Decision(t, c.attacker, c.action, c.receiver,
-                                                      c.pr_shoot if c.pr_pass is None else c.pr_pass, w, d))
+                                                      c.pr_shoot if c.pr_pass is None else c.pr_pass))
             pending = {}
             keys = list(world.robots)   # every robot's position and velocity, read once a frame
             xy = np.array([world.robot_pose(*key)[:2] for key in keys])
@@ -149,10 +145,17 @@ def play(selector: str, seconds: float, seed: int, team_kw: dict, opponent: str 
     ts = match_stats.touches(t_log, ball_log, robots_log)   # once, for both
     st = match_stats.match_stats(t_log, ball_log, robots_log, ts=ts)
     scored = [(k + 1) * DT for k, team in goals if team == ours]
-    outcomes = match_stats.decision_outcomes(ts, decisions, ours, scored)
+    outcomes = []
+    for d, result in match_stats.decision_outcomes(ts, decisions, ours, scored):
+        w = dist = math.nan
+        if d.action == "shoot":   # the features its Pr_shoot came from (--outcomes-csv), from that frame's log
+            k = int(round(d.t / DT))
+            aim = shoot_direction(ball_log[k], goal, robots_log[theirs][k], robot_radius=prob.opponent_radius)
+            w, dist = shot_features(ball_log[k], goal, aim)
+        outcomes.append((d.action, d.pr, result, w, dist))
     return dict(selector=selector, seed=seed, score=dict(ref.score), stats=st, duration=seconds,
                 wall=time.monotonic() - t_wall, goals=goals, log=(t_log, ball_log, robots_log), roles=roles_log,
-                actions=actions, outcomes=[(d.action, d.pr, result, d.width, d.distance) for d, result in outcomes])
+                actions=actions, outcomes=outcomes)
 
 
 def plot_goals(r: dict, path, before: float = 4.0, most: int = 6) -> None:

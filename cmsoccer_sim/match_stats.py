@@ -95,17 +95,13 @@ def match_stats(t, ball, robots: dict, touch_margin: float = 0.01, shot_window: 
 class Decision:
     """The team's chosen action in one planning frame: t (s), the active robot, 'shoot' or
     'pass', the receiver (None for a shot) and the predicted probability of the action
-    (Pr_pass for a pass, Pr_shoot for a shot). For a shot, optionally the features that
-    Pr_shoot was computed from (team_play.shot_features: open width w in rad, distance D to
-    the goal centre in m; NaN when not recorded), so that its parameters can be fitted."""
+    (Pr_pass for a pass, Pr_shoot for a shot)."""
 
     t: float
     attacker: int
     action: str
     receiver: int | None
     pr: float
-    width: float = float("nan")
-    distance: float = float("nan")
 
 
 PASS_RESULTS = ("received", "team-mate", "lost", "none")
