@@ -77,29 +77,25 @@ def main():
 
     p_base, p_fit = pr_shoot_from(w, d, base), pr_shoot_from(w, d, fit.params)
     edges = (0.0, 0.05, 0.1, 0.2, 0.4, 0.6, 1.0)
-    rows = []
-    for name, p in (("defaults", p_base), ("fit", p_fit)):
-        for lo, hi, n, m, o in calibration(list(zip(p, y)), edges):
-            if n:
-                rows.append([name, f"{lo:.2f}-{hi:.2f}", n, f"{m:.3f}", f"{o:.3f}"])
+    cal = {name: [c for c in calibration(list(zip(p, y)), edges) if c[2]]   # non-empty bands, for table and plot
+           for name, p in (("defaults", p_base), ("fit", p_fit))}
     print()
-    print(table(["Pr_shoot", "band", "shots", "mean predicted", "scored"], rows))
+    print(table(["Pr_shoot", "band", "shots", "mean predicted", "scored"],
+                [[name, f"{lo:.2f}-{hi:.2f}", n, f"{m:.3f}", f"{o:.3f}"]
+                 for name, bands in cal.items() for lo, hi, n, m, o in bands]))
     d_edges = (0.0, 0.5, 1.0, 1.5, 2.0, 2.5, 4.0)
-    rows = []
-    for lo, hi in zip(d_edges, d_edges[1:]):
-        m = (d >= lo) & (d < hi)
-        if m.any():
-            rows.append([f"{lo:.1f}-{hi:.1f}", int(m.sum()), f"{y[m].mean():.3f}", f"{p_base[m].mean():.3f}",
-                         f"{p_fit[m].mean():.3f}"])
+    d_bins = [(lo, hi, (d >= lo) & (d < hi)) for lo, hi in zip(d_edges, d_edges[1:])]
+    d_bins = [(lo, hi, m) for lo, hi, m in d_bins if m.any()]
     print()
-    print(table(["D (m)", "shots", "scored", "defaults predict", "fit predicts"], rows))
+    print(table(["D (m)", "shots", "scored", "defaults predict", "fit predicts"],
+                [[f"{lo:.1f}-{hi:.1f}", int(m.sum()), f"{y[m].mean():.3f}", f"{p_base[m].mean():.3f}",
+                  f"{p_fit[m].mean():.3f}"] for lo, hi, m in d_bins]))
 
     if a.png:
         plt = pyplot()
         fig, axs = plt.subplots(1, 2, figsize=(10, 3.8))
-        for name, p, col in (("defaults", p_base, "grey"), ("fit", p_fit, "goldenrod")):
-            cal = [(m, o, n) for _, _, n, m, o in calibration(list(zip(p, y)), edges) if n]
-            axs[0].plot([c[0] for c in cal], [c[1] for c in cal], "o-", color=col, label=name)
+        for name, col in (("defaults", "grey"), ("fit", "goldenrod")):
+            axs[0].plot([c[3] for c in cal[name]], [c[4] for c in cal[name]], "o-", color=col, label=name)
         axs[0].plot([0, 1], [0, 1], "k:", lw=1)
         axs[0].set_xlabel("predicted Pr_shoot (band mean)")
         axs[0].set_ylabel("scored within 5 s")
@@ -107,12 +103,9 @@ def main():
         axs[0].set_ylim(0, 1)
         axs[0].legend(fontsize=8)
         axs[0].set_title(f"{len(y)} shots, {int(y.sum())} scored", fontsize=9)
-        mids = [(lo + hi) / 2 for lo, hi in zip(d_edges, d_edges[1:])]
-        for j, (lo, hi) in enumerate(zip(d_edges, d_edges[1:])):
-            m = (d >= lo) & (d < hi)
-            if m.any():
-                axs[1].bar(mids[j], y[m].mean(), width=0.4, color="lightsteelblue",
-                           label="scored" if j == 0 else None)
+        for j, (lo, hi, m) in enumerate(d_bins):
+            axs[1].bar((lo + hi) / 2, y[m].mean(), width=0.4, color="lightsteelblue",
+                       label="scored" if j == 0 else None)
         dd = np.linspace(0.0, 3.0, 60)
         for wv, ls in ((0.0, ":"), (0.1, "--"), (0.4, "-")):
             axs[1].plot(dd, pr_shoot_from(np.full_like(dd, wv), dd, fit.params), ls, color="goldenrod",
