@@ -6,7 +6,8 @@ Each selector plays one lockstep match of the whole graph (./launch.sh, separate
 processes, recorded), in the same run and with the same seed; the report
 module reads each bag. Prints goals for and against, goal difference per 10
 minutes, passes attempted and completed, shots, possession and lockstep
-timeouts; writes docs/img/bench_match.png.
+timeouts (and start waits: frames of the opening kickoff missed before the
+radio's first packet, while the graph connects); writes docs/img/bench_match.png.
 """
 from __future__ import annotations
 
@@ -51,10 +52,11 @@ def main():
         per10 = (gf - ga) * 600.0 / max(s["duration_s"], 1e-9)
         rows.append([s["selector"], gf, ga, f"{per10:+.1f}", s["passes"]["yellow"], s["passes_completed"]["yellow"],
                      s["shots"]["yellow"], s["shots"]["blue"], f"{s['possession']['yellow']:.0%}",
-                     f"{s['possession']['blue']:.0%}", s["lockstep_timeouts"], f"{s['wall_s']:.0f}"])
+                     f"{s['possession']['blue']:.0%}", s["lockstep_timeouts"],
+                     s.get("lockstep_start_waits", 0), f"{s['wall_s']:.0f}"])
     print(f"\n{a.minutes:g} sim minutes per selector, lockstep, seed {a.seed}, opponent 'mix'\n")
     print(table(["selector", "goals for", "against", "diff / 10 min", "passes", "completed", "shots",
-                 "shots against", "possession", "opp. possession", "lockstep timeouts", "wall s"], rows))
+                 "shots against", "possession", "opp. possession", "lockstep timeouts", "start waits", "wall s"], rows))
     plt = pyplot()
     fig, ax = plt.subplots(figsize=(7, 3.5))
     names = [s["selector"] for s in results]

@@ -134,6 +134,7 @@ def summary(d: dict) -> dict:
         "radio_packets": full, "radio_acks": acks,
         "camera_frames": frames, "frames_answered_by_radio": len(answered & set(d["frames"])),
         "lockstep_timeouts": int(last.get("lockstep_timeouts", 0)),
+        "lockstep_start_waits": int(last.get("lockstep_start_waits", 0)),
         "latency": latency_summary(d),
     }
 
@@ -157,7 +158,7 @@ def text(s: dict) -> str:
     dropped = s["camera_frames"] - s["frames_answered_by_radio"]
     lines.append(f"camera frames: {s['camera_frames']}, answered by the radio: {s['frames_answered_by_radio']} "
                  f"({dropped} not answered); radio packets {s['radio_packets']}, ACK_ONLY {s['radio_acks']}; "
-                 f"lockstep timeouts {s['lockstep_timeouts']}")
+                 f"lockstep timeouts {s['lockstep_timeouts']}, start waits {s.get('lockstep_start_waits', 0)}")
     lat = s.get("latency") or {}
     if lat.get("stages"):
         lines.append(f"latency from the camera frame's {lat['reference']} to each stage's output "

@@ -15,7 +15,10 @@ Clocks:
   lockstep's timeout timer has the same guard and count);
 - lockstep: after camera frame k the sim advances only when the radio packet
   answering frame k (its stamp) has arrived, or after lockstep_timeout of wall
-  time, which is counted and reported in /game/state. While it waits it
+  time, which is counted and reported in /game/state (a frame of the opening
+  kickoff pause, when the robots are held still, missed before the radio's
+  first packet is a start wait, counted apart: the graph is still
+  connecting). While it waits it
   computes what the answer cannot change: the physics steps before frame k's
   time + radio_latency + camera_delay (4 of 8 with the ideal preset; with a
   delay of a frame period or more, the whole next frame and its image), the
@@ -158,6 +161,7 @@ class SimNode(Node):
         self._state_ns = 0          # stamp of the last frame whose /clock is out
         self._precomputed = None    # lockstep: the next frame, computed while waiting for an answer
         self._timeout_due = 0.0     # lockstep: CLOCK_MONOTONIC second the wait for an answer times out
+        self._heard: set[str] = set()  # teams whose radio has sent a valid packet
         self.done = Future()
         self._started = False
         self._kickoff()
@@ -263,6 +267,7 @@ class SimNode(Node):
             self.stats["radio_rejected"] += 1
             self.log_once(f"radio_{kind}", f"radio packet rejected: {why}")
             return
+        self._heard.add(team)
         if pkt.ack_only:
             self.stats["radio_acks"] += 1
         elif self.rng.random() < self.p.radio_drop:
@@ -355,6 +360,7 @@ class SimNode(Node):
             self.get_logger().info(
                 f"duration {self.p.duration:g} s reached: final score yellow {self.ref.score['yellow']} - "
                 f"blue {self.ref.score['blue']}; lockstep timeouts {self.stats['lockstep_timeouts']}"
+                + (f" (and {w} start waits)" if (w := self.stats["lockstep_start_waits"]) else "")
                 + self._answer_summary())
             self.done.set_result(True)
             return True
@@ -451,7 +457,8 @@ class SimNode(Node):
         values = {"phase": self.ref.phase, "score_yellow": self.ref.score["yellow"],
                   "score_blue": self.ref.score["blue"], "sim_time": f"{self.sim_ns / NS:.4f}",
                   "frame": self.frame, "clock": self.p.clock,
-                  "lockstep_timeouts": self.stats["lockstep_timeouts"]}
+                  "lockstep_timeouts": self.stats["lockstep_timeouts"],
+                  "lockstep_start_waits": self.stats["lockstep_start_waits"]}
         for k in ("radio_packets", "radio_acks", "radio_dropped", "radio_rejected", "radio_bad_fields",
                   "unsticks", "realtime_overruns", "camera_late", "radio_late", "camera_frames", "camera_dropped",
                   "ball_hidden", "timer_early"):
@@ -489,7 +496,15 @@ class SimNode(Node):
         if self._called_early(self._timeout_due):  # this frame's wait has not timed out: no count, no advance
             return
         self._timeout_timer.cancel()
-        if self.awaiting:
+        if self.awaiting and self._opening_wait():
+            self.stats["lockstep_start_waits"] += 1
+            self.get_logger().info(
+                f"lockstep: frame {self.frame} of the opening kickoff unanswered by {sorted(self.awaiting)}, "
+                "whose radio has sent nothing yet (the graph is still connecting; every robot stands "
+                f"still until play starts at {self.ref.params.kickoff_pause:g} s): not a timeout in play",
+                throttle_duration_sec=5.0)
+            self.awaiting = {}
+        elif self.awaiting:
             self.stats["lockstep_timeouts"] += 1
             self.get_logger().warning(
                 f"lockstep: no radio answer for frame {self.frame} from {sorted(self.awaiting)} within "
@@ -497,6 +512,14 @@ class SimNode(Node):
                 throttle_duration_sec=5.0)
             self.awaiting = {}
         self._lockstep_next()
+
+    def _opening_wait(self) -> bool:
+        """The frame waited for is in the opening kickoff pause, where the referee holds every robot
+        still, and no team it waits for has sent a packet yet: the other nodes are still discovering
+        each other (each hop of the camera-to-radio path on its own), and no answer could change the
+        match. Counted as a start wait, not a lockstep timeout. Any later miss is a timeout."""
+        return (self.ref.phase == referee.KICKOFF and self.ref.phase_since == 0.0
+                and not self._heard & set(self.awaiting))
 
     # --- real time ----------------------------------------------------------------------------
     def _realtime_start(self) -> None:

@@ -29,9 +29,9 @@ def sim_params(**kw):
 class Bridge(Node):
     """Answers each frame with `command(t) -> {robot_id: (v_l, v_r)}`, or an ACK_ONLY packet."""
 
-    def __init__(self, context, command=None, garbage=None, stale=0):
+    def __init__(self, context, command=None, garbage=None, stale=0, silent=()):
         super().__init__("test_bridge", context=context)
-        self.command, self.garbage, self.stale = command, garbage or {}, stale
+        self.command, self.garbage, self.stale, self.silent = command, garbage or {}, stale, set(silent)
         self.frames, self.infos, self.truth, self.game = [], [], [], []
         self.seq = 0
         self.pub = self.create_publisher(UInt8MultiArray, topics.RADIO_TX.name, topics.RADIO_TX.qos)
@@ -48,6 +48,8 @@ class Bridge(Node):
         self.frames.append(msg)
         k = len(self.frames) - 1
         ns = convert.ns_from_stamp(self.frames[max(0, k - self.stale)].header.stamp)  # stale: an older frame's
+        if k in self.silent:  # no answer to this frame
+            return
         if k in self.garbage:  # malformed bytes first; the sim must shrug them off
             self.pub.publish(UInt8MultiArray(data=self.garbage[k]))
         cmds = self.command(ns / NS) if self.command else None
@@ -74,9 +76,9 @@ class Bridge(Node):
         raise AssertionError(f"no truth at t={t}")
 
 
-def run_sim(executor, spin, ctx, until, command=None, garbage=None, stale=0, **params):
+def run_sim(executor, spin, ctx, until, command=None, garbage=None, stale=0, silent=(), **params):
     sim = SimNode(context=ctx, parameter_overrides=sim_params(**params))
-    bridge = Bridge(ctx, command, garbage, stale)
+    bridge = Bridge(ctx, command, garbage, stale, silent)
     executor.add_node(sim)
     executor.add_node(bridge)
     assert spin(lambda: bridge.sim_time() >= until, timeout=60.0), f"sim stalled at {bridge.sim_time()}"
@@ -230,3 +232,22 @@ def test_lockstep_timeout_calls_before_their_moment_change_nothing(executor, spi
     until = bridge.sim_time() + 0.5
     assert spin(lambda: bridge.sim_time() >= until, timeout=20.0)
     assert sim.stats["lockstep_timeouts"] == 0
+
+
+def test_opening_kickoff_frames_before_the_first_packet_are_start_waits_not_timeouts(executor, spin, ros_context):
+    # A graph still connecting misses the first frames; the referee holds every robot still for the
+    # opening kickoff_pause (0.5 s = frames 0-14), so those misses cost no play: start waits. Once
+    # the radio has been heard, or once play runs, a missed frame is a lockstep timeout.
+    sim, bridge = run_sim(executor, spin, ros_context, until=1.0, lockstep_timeout=0.05,
+                          silent={0, 1, 2, 6, 20})
+    assert sim.stats["lockstep_start_waits"] == 3    # frames 0-2: nothing heard yet
+    assert sim.stats["lockstep_timeouts"] == 2       # frame 6 (heard since frame 3) and frame 20 (in play)
+    game = {kv.key: kv.value for kv in bridge.game[-1].values}
+    assert (game["lockstep_start_waits"], game["lockstep_timeouts"]) == ("3", "2")
+
+
+def test_a_radio_silent_past_the_opening_kickoff_times_out_in_play(executor, spin, ros_context):
+    sim, bridge = run_sim(executor, spin, ros_context, until=0.8, lockstep_timeout=0.05,
+                          silent=set(range(20)))
+    assert sim.stats["lockstep_start_waits"] == 15   # frames 0-14, t < 0.5 s
+    assert sim.stats["lockstep_timeouts"] == 5       # frames 15-19: play had started
