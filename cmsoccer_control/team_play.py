@@ -409,29 +409,39 @@ def pr_pass(ball, receiver, opponents, receiver_time: float,
     t = float(receiver_time)
     if not math.isfinite(t):
         return 0.0
-    bx, by = _xy(ball)
     rx, ry = _xy(receiver)
-    vx, vy = rx - bx, ry - by
-    length = math.hypot(vx, vy)
-    r = params.opponent_radius + BALL_RADIUS
+    length = math.dist(_xy(ball), (rx, ry))
     p_clear = 1.0
-    if length > 0.0:
-        ux, uy = vx / length, vy / length
-        for ox, oy in _opponent_array(opponents):
-            along = (ox - bx) * ux + (oy - by) * uy
-            if not 0.0 < along < length:
-                continue
-            e = abs((ox - bx) * uy - (oy - by) * ux)
-            gap = max(0.0, e - r)
-            p_clear *= 1.0 - params.pass_block * math.exp(-(gap / params.pass_lane_width) ** 2)
+    for gap in lane_gaps(ball, receiver, opponents, params.opponent_radius):
+        p_clear *= 1.0 - params.pass_block * math.exp(-(gap / params.pass_lane_width) ** 2)
     p_len = math.exp(-max(0.0, length - params.pass_dist_free) / params.pass_dist_scale)
     p_recv = math.exp(-max(0.0, t) / params.pass_time_scale)
     p_back = 1.0
     if goal is not None and params.pass_back_scale > 0.0:
-        gx, gy = goal.centre
-        back = math.hypot(gx - rx, gy - ry) - math.hypot(gx - bx, gy - by)
-        p_back = math.exp(-max(0.0, back) / params.pass_back_scale)
+        p_back = math.exp(-max(0.0, pass_back(ball, receiver, goal)) / params.pass_back_scale)
     return min(1.0, max(0.0, params.pass_max * p_clear * p_len * p_recv * p_back))
+
+
+def lane_gaps(ball, receiver, opponents, opponent_radius: float) -> list[float]:
+    """`pr_pass`'s gap_i of every opponent whose centre projects strictly between the ball and the
+    receiver: its distance to the segment less opponent_radius + BALL_RADIUS, floored at 0."""
+    bx, by = _xy(ball)
+    rx, ry = _xy(receiver)
+    vx, vy = rx - bx, ry - by
+    length = math.hypot(vx, vy)
+    if length == 0.0:
+        return []
+    ux, uy = vx / length, vy / length
+    r = opponent_radius + BALL_RADIUS
+    return [max(0.0, abs((ox - bx) * uy - (oy - by) * ux) - r) for ox, oy in _opponent_array(opponents)
+            if 0.0 < (ox - bx) * ux + (oy - by) * uy < length]
+
+
+def pass_back(ball, receiver, goal: Goal) -> float:
+    """How much farther from the attacked goal's centre the receiver is than the ball, m (negative:
+    a forward pass); `pr_pass`'s p_back penalises the positive part."""
+    gx, gy = goal.centre
+    return math.dist((gx, gy), _xy(receiver)) - math.dist((gx, gy), _xy(ball))
 
 
 # ---------------------------------------------------------------------------

@@ -11,6 +11,8 @@ from cmsoccer_control.team_play import (
     ShotAim,
     action_values,
     enumerate_candidates,
+    lane_gaps,
+    pass_back,
     pass_direction,
     pr_pass,
     pr_shoot,
@@ -387,3 +389,14 @@ def test_simpler_selectors():
     pos = {1: (0.0, 0.0), 2: (1.0, 0.0), 3: (0.2, 0.2)}
     assert select_pass_nearest(cands, pos) == 4            # 2 passes to 1, its only team-mate candidate
     assert select_always_shoot([]) is None
+
+
+def test_lane_gaps_and_pass_back_are_pr_pass_geometry():
+    ball, receiver = (0.0, 0.0), (1.0, 0.0)
+    opponents = [(0.5, 0.3), (0.5, 0.02), (-0.2, 0.0), (1.3, 0.0)]   # beside, on, behind, beyond
+    gaps = lane_gaps(ball, receiver, opponents, opponent_radius=0.06)
+    assert gaps == pytest.approx([0.3 - 0.06 - BALL_RADIUS, 0.0])   # only the two between; on the line: 0
+    assert lane_gaps(ball, ball, opponents, opponent_radius=0.06) == []
+    goal = goal_attacked_by("yellow")   # yellow attacks +x
+    assert pass_back(ball, receiver, goal) < 0 < pass_back(ball, (-1.0, 0.0), goal)
+    assert pass_back(ball, (-1.0, 0.0), goal) == pytest.approx(1.0)
