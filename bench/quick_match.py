@@ -40,13 +40,19 @@ from common import parse_value, progress, pyplot, table  # noqa: I001
 from cmsoccer_control.ball_filter import predict_trajectory
 from cmsoccer_control.motion import ControlParams, control_step, lead_obstacles
 from cmsoccer_control.team_plan import DT, TeamParams, plan_frame
-from cmsoccer_control.team_play import HysteresisSelector, ProbabilityParams, shoot_direction, shot_features
+from cmsoccer_control.team_play import (HysteresisSelector, ProbabilityParams, lane_gaps, pass_back, shoot_direction,
+                                        shot_features)
 from cmsoccer_control.weights import load_weights
 from cmsoccer_msgs_py.field import HALF_LENGTH, HALF_WIDTH, ROBOTS_PER_TEAM, goal_attacked_by, other_team
 from cmsoccer_msgs_py.paths import config_file
 from cmsoccer_sim import match_stats, opponents, referee
 from cmsoccer_sim.world import World, WorldParams
 
+# --outcomes-csv: a shot's open width w (rad) and distance to the goal centre D (m); a pass's length,
+# the smallest lane gap of an opponent between ball and receiver (inf: none; team_play.lane_gaps),
+# how much farther from the goal the receiver is (team_play.pass_back; negative: forward), and the
+# nearest opponent's distance to the ball and to the receiver (m).
+OUTCOME_FEATURES = ("width", "distance", "length", "lane_gap", "back", "ball_press", "receiver_press")
 APPLY_STEP = 4      # physics steps (of 8 per frame) before a frame's commands act
 OBSTACLE_LEAD = 0.5  # s, the motion controller's default obstacle_lead (--ctrl obstacle_lead=...)
 
@@ -147,12 +153,22 @@ def play(selector: str, seconds: float, seed: int, team_kw: dict, opponent: str 
     scored = [(k + 1) * DT for k, team in goals if team == ours]
     outcomes = []
     for d, result in match_stats.decision_outcomes(ts, decisions, ours, scored):
-        w = dist = math.nan
-        if d.action == "shoot":   # the features its Pr_shoot came from (--outcomes-csv), from that frame's log
-            k = int(round(d.t / DT))
-            aim = shoot_direction(ball_log[k], goal, robots_log[theirs][k], robot_radius=prob.opponent_radius)
-            w, dist = shot_features(ball_log[k], goal, aim)
-        outcomes.append((d.action, d.pr, result, w, dist))
+        # The features of the action (--outcomes-csv), from its decision frame's log: a shot's that
+        # its Pr_shoot came from; a pass's geometry (its Pr_pass also holds the receiver's time).
+        k = int(round(d.t / DT))
+        ball, opp_k = ball_log[k], robots_log[theirs][k]
+        f = dict.fromkeys(OUTCOME_FEATURES, math.nan)
+        if d.action == "shoot":
+            aim = shoot_direction(ball, goal, opp_k, robot_radius=prob.opponent_radius)
+            f["width"], f["distance"] = shot_features(ball, goal, aim)
+        else:
+            recv = robots_log[ours][k, d.receiver]
+            gaps = lane_gaps(ball, recv, opp_k, prob.opponent_radius)
+            f.update(length=float(np.hypot(*(recv - ball))), lane_gap=min(gaps, default=math.inf),
+                     back=pass_back(ball, recv, goal),
+                     ball_press=float(np.min(np.hypot(*(opp_k - ball).T))),
+                     receiver_press=float(np.min(np.hypot(*(opp_k - recv).T))))
+        outcomes.append((d.action, d.pr, result, f))
     return dict(selector=selector, seed=seed, score=dict(ref.score), stats=st, duration=seconds,
                 wall=time.monotonic() - t_wall, goals=goals, log=(t_log, ball_log, robots_log), roles=roles_log,
                 actions=actions, outcomes=outcomes)
@@ -210,13 +226,15 @@ def print_outcomes(results, sels) -> None:
 
 
 def write_outcomes_csv(path, results) -> None:
-    """One row per carried-out action of every match (see --outcomes)."""
+    """One row per carried-out action of every match (see --outcomes), with its features
+    (OUTCOME_FEATURES; nan where they do not apply)."""
     with open(path, "w", newline="") as f:
         w = csv.writer(f)
-        w.writerow(["selector", "seed", "action", "pr", "result", "width", "distance"])
+        w.writerow(["selector", "seed", "action", "pr", "result", *OUTCOME_FEATURES])
         for r in results:
-            for action, p, res, width, dist in r["outcomes"]:
-                w.writerow([r["selector"], r["seed"], action, f"{p:.4f}", res, f"{width:.6g}", f"{dist:.6g}"])
+            for action, p, res, feat in r["outcomes"]:
+                w.writerow([r["selector"], r["seed"], action, f"{p:.4f}", res,
+                            *(f"{feat[k]:.6g}" for k in OUTCOME_FEATURES)])
     progress(f"wrote {path}")
 
 

@@ -15,6 +15,11 @@ the log-likelihood of the outcomes y_i in {0, 1} is
 parameters on a grid that maximise it. Only the shape parameters change which
 action the team selects: shoot_max multiplies every Value alike (Value_shoot and
 Value_pass each hold one Pr_shoot), so it only makes the numbers calibrated.
+
+For passes, whose heuristic also holds the receiver's time (not recorded after the
+match), `fit_logistic` fits p = 1 / (1 + exp(-(b0 + b . x))) to the outcomes of any
+features x (`bench/pass_outcomes.py`): it measures which of them tell a pass that
+arrives from one that does not.
 """
 from __future__ import annotations
 
@@ -26,7 +31,7 @@ import numpy as np
 
 from cmsoccer_control.team_play import ProbabilityParams, pr_shoot_from
 
-__all__ = ["EPS", "DEFAULT_GRID", "ShootFit", "log_likelihood", "fit_pr_shoot"]
+__all__ = ["EPS", "DEFAULT_GRID", "ShootFit", "log_likelihood", "fit_pr_shoot", "logistic", "fit_logistic"]
 
 EPS = 1e-6
 
@@ -97,3 +102,36 @@ def fit_pr_shoot(width, distance, scored, base: ProbabilityParams = ProbabilityP
                                                    shoot_max=float(maxes[k, 0]))
     return ShootFit(params=best, log_l=best_l, log_l_base=log_likelihood(pr_shoot_from(w, d, base), y),
                     n=int(len(y)), scored=int(y.sum()))
+
+
+def logistic(X, coef) -> np.ndarray:
+    """p_i = 1 / (1 + exp(-(coef[0] + X_i . coef[1:]))) for the rows of X (n, k)."""
+    X = np.atleast_2d(np.asarray(X, float))
+    z = coef[0] + X @ np.asarray(coef[1:], float)
+    return 1.0 / (1.0 + np.exp(-z))
+
+
+def fit_logistic(X, y, l2: float = 1e-3, iterations: int = 50) -> np.ndarray:
+    """Maximum-likelihood logistic regression (Newton's method) of the outcomes y (bools) on
+    the features X (n, k): returns coef (k + 1,), the intercept first. `l2` is a small ridge
+    penalty on the slopes (not the intercept), which keeps separable data finite. Raises
+    ValueError on no rows, mismatched lengths or non-finite features."""
+    X = np.atleast_2d(np.asarray(X, float))
+    y = np.asarray(y, float)
+    if X.shape[0] == 0 or X.shape[0] != y.shape[0] or y.ndim != 1:
+        raise ValueError(f"X (n, k) and y (n,) must have one length n > 0, got {X.shape}, {y.shape}")
+    if not np.all(np.isfinite(X)):
+        raise ValueError("features must be finite")
+    A = np.column_stack([np.ones(len(y)), X])
+    ridge = np.diag([0.0] + [l2 * len(y)] * X.shape[1])
+    coef = np.zeros(A.shape[1])
+    coef[0] = np.log((y.sum() + 0.5) / (len(y) - y.sum() + 0.5))
+    for _ in range(iterations):
+        p = 1.0 / (1.0 + np.exp(-(A @ coef)))
+        grad = A.T @ (y - p) - ridge @ coef
+        hess = (A * (p * (1.0 - p))[:, None]).T @ A + ridge
+        step = np.linalg.solve(hess, grad)
+        coef = coef + step
+        if np.max(np.abs(step)) < 1e-9:
+            break
+    return coef

@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from cmsoccer_control.pr_fit import fit_pr_shoot, log_likelihood
+from cmsoccer_control.pr_fit import fit_logistic, fit_pr_shoot, log_likelihood, logistic
 from cmsoccer_control.team_play import ProbabilityParams, pr_shoot, pr_shoot_from, shoot_direction, shot_features
 from cmsoccer_msgs_py.field import goal_attacked_by
 
@@ -87,3 +87,24 @@ def test_fit_skips_unrecorded_features_and_rejects_bad_input():
         fit_pr_shoot([], [], [])
     with pytest.raises(ValueError, match="no shots"):
         fit_pr_shoot([math.nan], [1.0], [True])
+
+
+def test_logistic_fit_recovers_the_coefficients_of_its_data():
+    rng = np.random.default_rng(3)
+    X = np.column_stack([rng.uniform(0.0, 3.0, 20000), rng.normal(0.0, 1.0, 20000)])
+    truth = np.array([0.5, -1.2, 0.8])
+    y = rng.random(20000) < logistic(X, truth)
+    coef = fit_logistic(X, y, l2=0.0)
+    assert np.allclose(coef, truth, atol=0.08)
+    # no better than the truth on its own data is impossible for a maximum-likelihood fit
+    assert log_likelihood(logistic(X, coef), y) >= log_likelihood(logistic(X, truth), y)
+
+
+def test_logistic_fit_stays_finite_on_separable_data_and_rejects_bad_input():
+    X = np.array([[0.0], [1.0], [2.0], [3.0]])
+    coef = fit_logistic(X, [False, False, True, True], l2=1e-2)
+    assert np.all(np.isfinite(coef)) and coef[1] > 0
+    with pytest.raises(ValueError, match="one length"):
+        fit_logistic(X, [True])
+    with pytest.raises(ValueError, match="finite"):
+        fit_logistic([[math.inf]], [True])

@@ -1,0 +1,115 @@
+"""What becomes of the passes of quick matches, by their geometry (cmsoccer_control.pr_fit.fit_logistic).
+
+    python bench/quick_match.py --minutes 5 --seeds 1-48 --jobs 2 --selectors paper --outcomes-csv runs/o.csv
+    python bench/pass_outcomes.py runs/o.csv [more.csv ...] [--png docs/img/bench_pass_outcomes.png]
+
+Reads every pass carried out (quick_match.OUTCOME_FEATURES: its length, the smallest lane gap of
+an opponent between ball and receiver, how far back it goes, the nearest opponent's distance to
+the ball and to the receiver) and what became of it (received, a team-mate's, lost, none), and:
+1. prints the rates by band of each feature against the heuristic's mean Pr_pass there;
+2. fits a logistic model of 'received' on the features on the odd seeds and scores the even ones
+   (held out) against the heuristic Pr_pass of the same passes and a constant rate: features
+   that do not raise the held-out log-likelihood do not tell a pass that arrives from one that
+   does not;
+3. prints the fit on all passes (slopes per unit of each clipped feature).
+"""
+from __future__ import annotations
+
+import argparse
+import csv
+
+import numpy as np
+
+from common import progress, pyplot, table  # noqa: I001
+
+from cmsoccer_control.pr_fit import fit_logistic, log_likelihood, logistic
+
+# feature: (clip to [lo, hi] for the fit, band edges for the tables)
+FEATURES = {
+    "length": ((0.0, 3.0), (0.0, 0.3, 0.6, 1.0, 1.5, 4.0)),
+    "lane_gap": ((0.0, 0.5), (0.0, 0.02, 0.1, 0.3, np.inf)),
+    "back": ((-2.0, 2.0), (-4.0, -0.5, -0.2, 0.0, 0.2, 4.0)),
+    "ball_press": ((0.0, 1.0), (0.0, 0.15, 0.25, 0.4, 0.7, np.inf)),
+    "receiver_press": ((0.0, 1.0), (0.0, 0.15, 0.25, 0.4, 0.7, np.inf)),
+}
+
+
+def read_passes(paths):
+    """(seeds, predicted Pr_pass, results, {feature: array}) of the passes in the CSV files."""
+    seeds, pr, res, feats = [], [], [], {k: [] for k in FEATURES}
+    for path in paths:
+        with open(path, newline="") as f:
+            for row in csv.DictReader(f):
+                if row["action"] != "pass":
+                    continue
+                if any(k not in row for k in FEATURES):
+                    raise SystemExit(f"{path} has no pass features (made before they were recorded)")
+                seeds.append(int(row["seed"]))
+                pr.append(float(row["pr"]))
+                res.append(row["result"])
+                for k in FEATURES:
+                    feats[k].append(float(row[k]))
+    if not seeds:
+        raise SystemExit(f"no passes in {', '.join(paths)} (made with --outcomes-csv?)")
+    return np.array(seeds), np.array(pr), np.array(res), {k: np.array(v) for k, v in feats.items()}
+
+
+def design(feats) -> np.ndarray:
+    return np.column_stack([np.clip(feats[k], *FEATURES[k][0]) for k in FEATURES])
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("csv", nargs="+")
+    ap.add_argument("--png", default="", help="rates by feature (e.g. docs/img/bench_pass_outcomes.png)")
+    a = ap.parse_args()
+    seeds, pr, res, feats = read_passes(a.csv)
+    got, kept = res == "received", np.isin(res, ("received", "team-mate"))
+    lost = res == "lost"
+    print(f"{len(res)} passes from {len(set(seeds))} matches: received {got.mean():.2f}, kept by the team "
+          f"{kept.mean():.2f}, lost {lost.mean():.2f}; mean Pr_pass {pr.mean():.2f}\n")
+
+    bands = {}
+    for k, (_, edges) in FEATURES.items():
+        x = feats[k]
+        bands[k] = [(lo, hi, (x >= lo) & (x < hi)) for lo, hi in zip(edges, edges[1:])]
+        bands[k] = [(lo, hi, m) for lo, hi, m in bands[k] if m.any()]
+    print(table(["feature", "band", "passes", "mean Pr_pass", "received", "kept", "lost"],
+                [[k, f"{lo:g}-{hi:g}", int(m.sum()), f"{pr[m].mean():.2f}", f"{got[m].mean():.2f}",
+                  f"{kept[m].mean():.2f}", f"{lost[m].mean():.2f}"] for k, rows in bands.items() for lo, hi, m in rows]))
+
+    X = design(feats)
+    odd = seeds % 2 == 1
+    progress(f"fitting on the {int(odd.sum())} passes of odd seeds ...")
+    half = fit_logistic(X[odd], got[odd])
+    held = [["heuristic Pr_pass (as predicted in play)", f"{log_likelihood(pr[~odd], got[~odd]):.1f}"],
+            ["logistic on the features, fit on odd seeds", f"{log_likelihood(logistic(X[~odd], half), got[~odd]):.1f}"],
+            ["constant (odd seeds' rate)", f"{log_likelihood(np.full((~odd).sum(), got[odd].mean()), got[~odd]):.1f}"]]
+    print(f"\nheld out: log-likelihood of 'received' for the {int((~odd).sum())} passes of even seeds\n")
+    print(table(["model", "log L (higher is better)"], held))
+    coef = fit_logistic(X, got)
+    print("\nlogistic fit on all passes (log-odds of 'received' per unit, features clipped as given)\n")
+    print(table(["term", "clip", "coefficient"],
+                [["intercept", "", f"{coef[0]:+.2f}"]]
+                + [[k, f"{lo:g}..{hi:g}", f"{c:+.2f}"] for (k, ((lo, hi), _)), c in zip(FEATURES.items(), coef[1:])]))
+
+    if a.png:
+        plt = pyplot()
+        fig, axs = plt.subplots(1, len(FEATURES), figsize=(3.2 * len(FEATURES), 3.2), sharey=True)
+        for ax, (k, rows) in zip(axs, bands.items()):
+            xs = np.arange(len(rows))
+            ax.bar(xs - 0.2, [got[m].mean() for _, _, m in rows], 0.4, color="goldenrod", label="received")
+            ax.bar(xs + 0.2, [lost[m].mean() for _, _, m in rows], 0.4, color="royalblue", label="lost")
+            ax.plot(xs, [pr[m].mean() for _, _, m in rows], "ko-", ms=3, label="mean Pr_pass")
+            ax.set_xticks(xs, [f"{lo:g}-{hi:g}" for lo, hi, _ in rows], rotation=45, fontsize=7)
+            ax.set_title(f"{k} (m)", fontsize=9)
+        axs[0].set_ylim(0, 1)
+        axs[0].legend(fontsize=7)
+        fig.suptitle(f"{len(res)} passes of quick matches", fontsize=9)
+        fig.tight_layout()
+        fig.savefig(a.png, dpi=100)
+        progress(f"wrote {a.png}")
+
+
+if __name__ == "__main__":
+    main()
