@@ -27,7 +27,7 @@ from cmsoccer_control.pr_fit import fit_logistic, log_likelihood, logistic
 # feature: (clip to [lo, hi] for the fit, band edges for the tables)
 FEATURES = {
     "length": ((0.0, 3.0), (0.0, 0.3, 0.6, 1.0, 1.5, 4.0)),
-    "lane_gap": ((0.0, 0.5), (0.0, 0.02, 0.1, 0.3, np.inf)),
+    "lane_gap": ((0.0, 0.5), (0.0, 0.02, 0.1, 0.3, 1.0, np.inf)),
     "back": ((-2.0, 2.0), (-4.0, -0.5, -0.2, 0.0, 0.2, 4.0)),
     "ball_press": ((0.0, 1.0), (0.0, 0.15, 0.25, 0.4, 0.7, np.inf)),
     "receiver_press": ((0.0, 1.0), (0.0, 0.15, 0.25, 0.4, 0.7, np.inf)),
@@ -72,7 +72,9 @@ def main():
     bands = {}
     for k, (_, edges) in FEATURES.items():
         x = feats[k]
-        bands[k] = [(lo, hi, (x >= lo) & (x < hi)) for lo, hi in zip(edges, edges[1:])]
+        last = len(edges) - 2   # the last band includes its upper edge (inf: no opponent in the lane)
+        bands[k] = [(lo, hi, (x >= lo) & ((x < hi) | ((j == last) & (x <= hi))))
+                    for j, (lo, hi) in enumerate(zip(edges, edges[1:]))]
         bands[k] = [(lo, hi, m) for lo, hi, m in bands[k] if m.any()]
     print(table(["feature", "band", "passes", "mean Pr_pass", "received", "kept", "lost"],
                 [[k, f"{lo:g}-{hi:g}", int(m.sum()), f"{pr[m].mean():.2f}", f"{got[m].mean():.2f}",
