@@ -16,9 +16,9 @@ Clocks:
 - lockstep: after camera frame k the sim advances only when the radio packet
   answering frame k (its stamp) has arrived, or after lockstep_timeout of wall
   time, which is counted and reported in /game/state (a frame of the opening
-  kickoff pause, when the robots are held still, missed before the radio's
-  first packet is a start wait, counted apart: the graph is still
-  connecting). While it waits it
+  kickoff pause whose answer would act before play starts, when the robots
+  are held still, missed before the radio's first packet is a start wait,
+  counted apart: the graph is still connecting). While it waits it
   computes what the answer cannot change: the physics steps before frame k's
   time + radio_latency + camera_delay (4 of 8 with the ideal preset; with a
   delay of a frame period or more, the whole next frame and its image), the
@@ -162,6 +162,7 @@ class SimNode(Node):
         self._precomputed = None    # lockstep: the next frame, computed while waiting for an answer
         self._timeout_due = 0.0     # lockstep: CLOCK_MONOTONIC second the wait for an answer times out
         self._heard: set[str] = set()  # teams whose radio has sent a valid packet
+        self._answer_moot = False   # lockstep: the awaited frame's answer would act before play starts
         self.done = Future()
         self._started = False
         self._kickoff()
@@ -449,6 +450,7 @@ class SimNode(Node):
             self._precomputed = self._compose()
 
     def _await_answer(self) -> None:
+        self._answer_moot = self._acts_before_play()  # before _precompute runs the referee on
         self.awaiting = {t: self.sim_ns for t in self.radio_teams}
         self._timeout_due = time.monotonic() + self.p.lockstep_timeout
         self._timeout_timer.reset()
@@ -513,13 +515,24 @@ class SimNode(Node):
             self.awaiting = {}
         self._lockstep_next()
 
+    def _acts_before_play(self) -> bool:
+        """The frame just published is in the opening kickoff pause and its answer's commands would
+        take effect (its time + radio_latency + camera_delay, then the next physics step) before
+        play starts: the sim drops commands while the referee holds the robots still, so that
+        answer cannot change the match. A command delay of several frames can reach past the
+        pause: then False (conservatively, a step early)."""
+        if self.ref.phase != referee.KICKOFF or self.ref.phase_since != 0.0:
+            return False
+        frames = math.ceil(self.ref.params.kickoff_pause * self.p.frame_rate - 1e-9)  # the first in play
+        start_ns = frames * self.steps_per_frame * NS // self.physics_hz
+        return self._state_ns + self.command_delay_ns + NS // self.physics_hz <= start_ns
+
     def _opening_wait(self) -> bool:
-        """The frame waited for is in the opening kickoff pause, where the referee holds every robot
-        still, and no team it waits for has sent a packet yet: the other nodes are still discovering
-        each other (each hop of the camera-to-radio path on its own), and no answer could change the
-        match. Counted as a start wait, not a lockstep timeout. Any later miss is a timeout."""
-        return (self.ref.phase == referee.KICKOFF and self.ref.phase_since == 0.0
-                and not self._heard & set(self.awaiting))
+        """A missed frame whose answer could not have acted (`_acts_before_play`), from teams none
+        of which has sent a packet yet: the other nodes are still discovering each other (each hop
+        of the camera-to-radio path on its own). Counted as a start wait, not a lockstep timeout.
+        Any other miss is a timeout."""
+        return self._answer_moot and not self._heard & set(self.awaiting)
 
     # --- real time ----------------------------------------------------------------------------
     def _realtime_start(self) -> None:

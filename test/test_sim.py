@@ -236,9 +236,10 @@ def test_lockstep_timeout_calls_before_their_moment_change_nothing(executor, spi
 
 def test_opening_kickoff_frames_before_the_first_packet_are_start_waits_not_timeouts(executor, spin, ros_context):
     # A graph still connecting misses the first frames; the referee holds every robot still for the
-    # opening kickoff_pause (0.5 s = frames 0-14), so those misses cost no play: start waits. Once
-    # the radio has been heard, or once play runs, a missed frame is a lockstep timeout.
-    sim, bridge = run_sim(executor, spin, ros_context, until=1.0, lockstep_timeout=0.05,
+    # opening kickoff_pause (0.5 s = frames 0-14) and drops their commands, so those misses cost no
+    # play: start waits. Once the radio has been heard, or once play runs, a missed frame is a
+    # lockstep timeout. (A timeout long enough that no ordinary answer on a busy machine takes it.)
+    sim, bridge = run_sim(executor, spin, ros_context, until=1.0, lockstep_timeout=0.2,
                           silent={0, 1, 2, 6, 20})
     assert sim.stats["lockstep_start_waits"] == 3    # frames 0-2: nothing heard yet
     assert sim.stats["lockstep_timeouts"] == 2       # frame 6 (heard since frame 3) and frame 20 (in play)
@@ -246,8 +247,22 @@ def test_opening_kickoff_frames_before_the_first_packet_are_start_waits_not_time
     assert (game["lockstep_start_waits"], game["lockstep_timeouts"]) == ("3", "2")
 
 
-def test_a_radio_silent_past_the_opening_kickoff_times_out_in_play(executor, spin, ros_context):
-    sim, bridge = run_sim(executor, spin, ros_context, until=0.8, lockstep_timeout=0.05,
-                          silent=set(range(20)))
-    assert sim.stats["lockstep_start_waits"] == 15   # frames 0-14, t < 0.5 s
-    assert sim.stats["lockstep_timeouts"] == 5       # frames 15-19: play had started
+@pytest.mark.parametrize("camera_delay, start_waits", [(0.0, 15), (0.1, 12)])
+def test_a_radio_silent_past_the_opening_kickoff_times_out_in_play(executor, spin, ros_context, camera_delay,
+                                                                   start_waits):
+    # Silent for frames 0-19. With the default 15 ms radio latency every answer to frames 0-14 would act
+    # before play starts at 0.5 s; with 0.1 s more of camera delay only frame k <= 11's would
+    # (k / 30 + 0.115 s + one 1/240 s physics step <= 0.5 s): the answer to frame 12 would drive the
+    # robots in play, so missing it is a timeout.
+    sim, bridge = run_sim(executor, spin, ros_context, until=0.8, lockstep_timeout=0.2,
+                          silent=set(range(20)), camera_delay=camera_delay)
+    assert sim.stats["lockstep_start_waits"] == start_waits
+    assert sim.stats["lockstep_timeouts"] == 20 - start_waits
+
+
+def test_with_two_radios_a_silent_one_makes_start_waits_then_timeouts(executor, spin, ros_context):
+    # opponent 'radio': the sim waits for both teams' answers. Ours answers every frame; the other
+    # team's radio never sends: its misses in the opening kickoff are start waits, then timeouts.
+    sim, bridge = run_sim(executor, spin, ros_context, until=0.6, lockstep_timeout=0.2, opponent="radio")
+    assert sim.stats["lockstep_start_waits"] == 15
+    assert sim.stats["lockstep_timeouts"] >= 3       # frames 15-17 at least (until 0.6 s)
