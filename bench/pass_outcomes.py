@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+from pathlib import Path
 
 import numpy as np
 
@@ -25,18 +26,20 @@ from common import progress, pyplot, table  # noqa: I001
 from cmsoccer_control.pr_fit import fit_logistic, log_likelihood, logistic
 
 # feature: (clip to [lo, hi] for the fit, band edges for the tables)
+# (bands are [lo, hi); a feature that is inf, a lane with no opponent in it, gets a band of its own)
 FEATURES = {
-    "length": ((0.0, 3.0), (0.0, 0.3, 0.6, 1.0, 1.5, 4.0)),
-    "lane_gap": ((0.0, 0.5), (0.0, 0.02, 0.1, 0.3, 1.0, np.inf)),
-    "back": ((-2.0, 2.0), (-4.0, -0.5, -0.2, 0.0, 0.2, 4.0)),
+    "length": ((0.0, 3.0), (0.0, 0.3, 0.6, 1.0, 1.5, np.inf)),
+    "lane_gap": ((0.0, 0.5), (0.0, 0.02, 0.1, 0.3, np.inf)),
+    "back": ((-2.0, 2.0), (-np.inf, -0.5, -0.2, 0.0, 0.2, np.inf)),
     "ball_press": ((0.0, 1.0), (0.0, 0.15, 0.25, 0.4, 0.7, np.inf)),
     "receiver_press": ((0.0, 1.0), (0.0, 0.15, 0.25, 0.4, 0.7, np.inf)),
 }
 
 
 def read_passes(paths):
-    """(seeds, predicted Pr_pass, results, {feature: array}) of the passes in the CSV files."""
-    seeds, pr, res, feats = [], [], [], {k: [] for k in FEATURES}
+    """(seeds, matches, predicted Pr_pass, results, {feature: array}) of the passes in the CSV files;
+    matches = the number of (selector, seed) pairs with a pass."""
+    seeds, matches, pr, res, feats = [], set(), [], [], {k: [] for k in FEATURES}
     for path in paths:
         with open(path, newline="") as f:
             for row in csv.DictReader(f):
@@ -45,13 +48,15 @@ def read_passes(paths):
                 if any(k not in row for k in FEATURES):
                     raise SystemExit(f"{path} has no pass features (made before they were recorded)")
                 seeds.append(int(row["seed"]))
+                matches.add((row["selector"], row["seed"]))
                 pr.append(float(row["pr"]))
                 res.append(row["result"])
                 for k in FEATURES:
                     feats[k].append(float(row[k]))
     if not seeds:
         raise SystemExit(f"no passes in {', '.join(paths)} (made with --outcomes-csv?)")
-    return np.array(seeds), np.array(pr), np.array(res), {k: np.array(v) for k, v in feats.items()}
+    return (np.array(seeds), len(matches), np.array(pr), np.array(res),
+            {k: np.array(v) for k, v in feats.items()})
 
 
 def design(feats) -> np.ndarray:
@@ -63,22 +68,21 @@ def main():
     ap.add_argument("csv", nargs="+")
     ap.add_argument("--png", default="", help="rates by feature (e.g. docs/img/bench_pass_outcomes.png)")
     a = ap.parse_args()
-    seeds, pr, res, feats = read_passes(a.csv)
+    seeds, matches, pr, res, feats = read_passes(a.csv)
     got, kept = res == "received", np.isin(res, ("received", "team-mate"))
     lost = res == "lost"
-    print(f"{len(res)} passes from {len(set(seeds))} matches: received {got.mean():.2f}, kept by the team "
+    print(f"{len(res)} passes from {matches} matches: received {got.mean():.2f}, kept by the team "
           f"{kept.mean():.2f}, lost {lost.mean():.2f}; mean Pr_pass {pr.mean():.2f}\n")
 
     bands = {}
     for k, (_, edges) in FEATURES.items():
         x = feats[k]
-        last = len(edges) - 2   # the last band includes its upper edge (inf: no opponent in the lane)
-        bands[k] = [(lo, hi, (x >= lo) & ((x < hi) | ((j == last) & (x <= hi))))
-                    for j, (lo, hi) in enumerate(zip(edges, edges[1:]))]
-        bands[k] = [(lo, hi, m) for lo, hi, m in bands[k] if m.any()]
+        rows = [(f"{lo:g}-{hi:g}", (x >= lo) & (x < hi)) for lo, hi in zip(edges, edges[1:])]
+        rows.append(("inf", np.isposinf(x)))
+        bands[k] = [(label, m) for label, m in rows if m.any()]
     print(table(["feature", "band", "passes", "mean Pr_pass", "received", "kept", "lost"],
-                [[k, f"{lo:g}-{hi:g}", int(m.sum()), f"{pr[m].mean():.2f}", f"{got[m].mean():.2f}",
-                  f"{kept[m].mean():.2f}", f"{lost[m].mean():.2f}"] for k, rows in bands.items() for lo, hi, m in rows]))
+                [[k, label, int(m.sum()), f"{pr[m].mean():.2f}", f"{got[m].mean():.2f}",
+                  f"{kept[m].mean():.2f}", f"{lost[m].mean():.2f}"] for k, rows in bands.items() for label, m in rows]))
 
     X = design(feats)
     odd = seeds % 2 == 1
@@ -100,14 +104,15 @@ def main():
         fig, axs = plt.subplots(1, len(FEATURES), figsize=(3.2 * len(FEATURES), 3.2), sharey=True)
         for ax, (k, rows) in zip(axs, bands.items()):
             xs = np.arange(len(rows))
-            ax.bar(xs - 0.2, [got[m].mean() for _, _, m in rows], 0.4, color="goldenrod", label="received")
-            ax.bar(xs + 0.2, [lost[m].mean() for _, _, m in rows], 0.4, color="royalblue", label="lost")
-            ax.plot(xs, [pr[m].mean() for _, _, m in rows], "ko-", ms=3, label="mean Pr_pass")
-            ax.set_xticks(xs, [f"{lo:g}-{hi:g}" for lo, hi, _ in rows], rotation=45, fontsize=7)
+            ax.bar(xs - 0.2, [got[m].mean() for _, m in rows], 0.4, color="goldenrod", label="received")
+            ax.bar(xs + 0.2, [lost[m].mean() for _, m in rows], 0.4, color="royalblue", label="lost")
+            ax.plot(xs, [pr[m].mean() for _, m in rows], "ko-", ms=3, label="mean Pr_pass")
+            ax.set_xticks(xs, [label for label, _ in rows], rotation=45, fontsize=7)
             ax.set_title(f"{k} (m)", fontsize=9)
         axs[0].set_ylim(0, 1)
         axs[0].legend(fontsize=7)
-        fig.suptitle(f"{len(res)} passes of quick matches", fontsize=9)
+        names = ", ".join(Path(p).name for p in a.csv)
+        fig.suptitle(f"{len(res)} passes of {matches} quick matches ({names})", fontsize=9)
         fig.tight_layout()
         fig.savefig(a.png, dpi=100)
         progress(f"wrote {a.png}")

@@ -24,6 +24,7 @@ arrives from one that does not.
 from __future__ import annotations
 
 import dataclasses
+import warnings
 from dataclasses import dataclass
 from typing import Mapping, Sequence
 
@@ -114,11 +115,14 @@ def logistic(X, coef) -> np.ndarray:
 def fit_logistic(X, y, l2: float = 1e-3, iterations: int = 50) -> np.ndarray:
     """Maximum-likelihood logistic regression (Newton's method) of the outcomes y (bools) on
     the features X (n, k): returns coef (k + 1,), the intercept first. `l2` is a small ridge
-    penalty on the slopes (not the intercept), which keeps separable data finite. Raises
-    ValueError on no rows, mismatched lengths or non-finite features."""
-    X = np.atleast_2d(np.asarray(X, float))
+    penalty on the slopes (not the intercept), which keeps separable data finite. A 1-D X is
+    one feature. Raises ValueError on no rows, mismatched lengths or non-finite features; warns
+    (RuntimeWarning) if Newton's steps have not settled within `iterations`, as when every
+    outcome is alike and the intercept runs off."""
+    X = np.asarray(X, float)
+    X = X[:, None] if X.ndim == 1 else X   # n samples of one feature
     y = np.asarray(y, float)
-    if X.shape[0] == 0 or X.shape[0] != y.shape[0] or y.ndim != 1:
+    if X.ndim != 2 or y.ndim != 1 or X.shape[0] == 0 or X.shape[0] != y.shape[0]:
         raise ValueError(f"X (n, k) and y (n,) must have one length n > 0, got {X.shape}, {y.shape}")
     if not np.all(np.isfinite(X)):
         raise ValueError("features must be finite")
@@ -133,5 +137,7 @@ def fit_logistic(X, y, l2: float = 1e-3, iterations: int = 50) -> np.ndarray:
         step = np.linalg.solve(hess, grad)
         coef = coef + step
         if np.max(np.abs(step)) < 1e-9:
-            break
+            return coef
+    warnings.warn(f"fit_logistic: not converged in {iterations} iterations (all outcomes alike?)",
+                  RuntimeWarning, stacklevel=2)
     return coef

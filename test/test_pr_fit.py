@@ -106,5 +106,10 @@ def test_logistic_fit_stays_finite_on_separable_data_and_rejects_bad_input():
     assert np.all(np.isfinite(coef)) and coef[1] > 0
     with pytest.raises(ValueError, match="one length"):
         fit_logistic(X, [True])
+    with pytest.raises(ValueError, match="one length"):
+        fit_logistic(X, True)
     with pytest.raises(ValueError, match="finite"):
         fit_logistic([[math.inf]], [True])
+    assert np.allclose(fit_logistic(X[:, 0], [False, True, False, True]), fit_logistic(X, [False, True, False, True]))
+    with pytest.warns(RuntimeWarning, match="not converged"):
+        fit_logistic(X, [False] * 4, l2=1e-2)
