@@ -304,8 +304,8 @@ def main():
     ap.add_argument("--outcomes", action="store_true",
                     help="also print Pr_pass and Pr_shoot against what became of the passes and shots carried out")
     ap.add_argument("--outcomes-csv", default="", metavar="FILE",
-                    help="write every carried-out action (selector, seed, action, pr, result, w, D) to FILE, "
-                         "the input of bench/fit_pr_shoot.py")
+                    help="write every carried-out action (selector, seed, action, pr, result and "
+                         "OUTCOME_FEATURES) to FILE, the input of bench/fit_pr_shoot.py and bench/pass_outcomes.py")
     ap.add_argument("--team", nargs="*", default=[], help="TeamParams overrides k=v")
     ap.add_argument("--prob", nargs="*", default=[], help="ProbabilityParams overrides k=v")
     ap.add_argument("--ctrl", nargs="*", default=[], help="ControlParams overrides k=v")

@@ -131,7 +131,7 @@ def fit_logistic(X, y, l2: float = 1e-3, iterations: int = 50) -> np.ndarray:
     coef = np.zeros(A.shape[1])
     coef[0] = np.log((y.sum() + 0.5) / (len(y) - y.sum() + 0.5))
     for _ in range(iterations):
-        p = 1.0 / (1.0 + np.exp(-(A @ coef)))
+        p = logistic(X, coef)
         grad = A.T @ (y - p) - ridge @ coef
         hess = (A * (p * (1.0 - p))[:, None]).T @ A + ridge
         step = np.linalg.solve(hess, grad)

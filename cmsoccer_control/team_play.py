@@ -46,6 +46,8 @@ __all__ = [
     "pr_shoot_from",
     "shot_features",
     "pr_pass",
+    "lane_gaps",
+    "pass_back",
     "Candidate",
     "action_values",
     "select_action",
@@ -409,8 +411,7 @@ def pr_pass(ball, receiver, opponents, receiver_time: float,
     t = float(receiver_time)
     if not math.isfinite(t):
         return 0.0
-    rx, ry = _xy(receiver)
-    length = math.dist(_xy(ball), (rx, ry))
+    length = math.dist(_xy(ball), _xy(receiver))
     p_clear = 1.0
     for gap in lane_gaps(ball, receiver, opponents, params.opponent_radius):
         p_clear *= 1.0 - params.pass_block * math.exp(-(gap / params.pass_lane_width) ** 2)

@@ -520,12 +520,12 @@ class SimNode(Node):
         take effect (its time + radio_latency + camera_delay, then the next physics step) before
         play starts: the sim drops commands while the referee holds the robots still, so that
         answer cannot change the match. A command delay of several frames can reach past the
-        pause: then False (conservatively, a step early)."""
+        pause: then False. Play starts at the first frame at or after kickoff_pause; comparing
+        with kickoff_pause itself, and a step early, errs towards counting a timeout."""
         if self.ref.phase != referee.KICKOFF or self.ref.phase_since != 0.0:
             return False
-        frames = math.ceil(self.ref.params.kickoff_pause * self.p.frame_rate - 1e-9)  # the first in play
-        start_ns = frames * self.steps_per_frame * NS // self.physics_hz
-        return self._state_ns + self.command_delay_ns + NS // self.physics_hz <= start_ns
+        acts_ns = self._state_ns + self.command_delay_ns + NS // self.physics_hz
+        return acts_ns <= round(self.ref.params.kickoff_pause * NS)
 
     def _opening_wait(self) -> bool:
         """A missed frame whose answer could not have acted (`_acts_before_play`), from teams none
