@@ -171,7 +171,7 @@ def play(selector: str, seconds: float, seed: int, team_kw: dict, opponent: str 
         outcomes.append((d.action, d.pr, result, f))
     return dict(selector=selector, seed=seed, score=dict(ref.score), stats=st, duration=seconds,
                 wall=time.monotonic() - t_wall, goals=goals, log=(t_log, ball_log, robots_log), roles=roles_log,
-                actions=actions, outcomes=outcomes)
+                actions=actions, outcomes=outcomes, decisions=decisions)
 
 
 def plot_goals(r: dict, path, before: float = 4.0, most: int = 6) -> None:
