@@ -52,7 +52,11 @@ from cmsoccer_sim.world import World, WorldParams
 # the smallest lane gap of an opponent between ball and receiver (inf: none; team_play.lane_gaps),
 # how much farther from the goal the receiver is (team_play.pass_back; negative: forward), and the
 # nearest opponent's distance to the ball and to the receiver (m).
-OUTCOME_FEATURES = ("width", "distance", "length", "lane_gap", "back", "ball_press", "receiver_press")
+# What the ball did after the release (match_stats.flight), for every action: the s to the next touch
+# (inf: none within 3 s), the m it moved until then, and for a pass the angle (deg) between that
+# movement and the direction from the ball to the receiver at the release.
+OUTCOME_FEATURES = ("width", "distance", "length", "lane_gap", "back", "ball_press", "receiver_press",
+                    "after", "travel", "aim_error")
 APPLY_STEP = 4      # physics steps (of 8 per frame) before a frame's commands act
 OBSTACLE_LEAD = 0.5  # s, the motion controller's default obstacle_lead (--ctrl obstacle_lead=...)
 
@@ -152,7 +156,7 @@ def play(selector: str, seconds: float, seed: int, team_kw: dict, opponent: str 
     st = match_stats.match_stats(t_log, ball_log, robots_log, ts=ts)
     scored = [(k + 1) * DT for k, team in goals if team == ours]
     outcomes = []
-    for d, result in match_stats.decision_outcomes(ts, decisions, ours, scored):
+    for d, result, i in match_stats.decision_outcomes(ts, decisions, ours, scored, with_release=True):
         # The features of the action (--outcomes-csv), from its decision frame's log: a shot's that
         # its Pr_shoot came from; a pass's geometry (its Pr_pass also holds the receiver's time).
         k = int(round(d.t / DT))
@@ -168,10 +172,16 @@ def play(selector: str, seconds: float, seed: int, team_kw: dict, opponent: str 
                      back=pass_back(ball, recv, goal),
                      ball_press=float(np.min(np.hypot(*(opp_k - ball).T))),
                      receiver_press=float(np.min(np.hypot(*(opp_k - recv).T))))
+        f["after"], f["travel"], heading = match_stats.flight(t_log, ball_log, ts, i)
+        if d.action == "pass" and math.isfinite(heading):
+            k0 = min(int(round(ts[i].t / DT)), n_frames - 1)
+            to_recv = robots_log[ours][k0, d.receiver] - ball_log[k0]
+            f["aim_error"] = math.degrees(abs(math.remainder(heading - math.atan2(to_recv[1], to_recv[0]),
+                                                             2.0 * math.pi)))
         outcomes.append((d.action, d.pr, result, f))
     return dict(selector=selector, seed=seed, score=dict(ref.score), stats=st, duration=seconds,
                 wall=time.monotonic() - t_wall, goals=goals, log=(t_log, ball_log, robots_log), roles=roles_log,
-                actions=actions, outcomes=outcomes, decisions=decisions)
+                actions=actions, outcomes=outcomes)
 
 
 def plot_goals(r: dict, path, before: float = 4.0, most: int = 6) -> None:

@@ -108,7 +108,8 @@ PASS_RESULTS = ("received", "team-mate", "lost", "none")
 
 
 def decision_outcomes(ts: list[Touch], decisions: list[Decision], team: str, goal_times: list[float],
-                      horizon: float = 3.0, shot_horizon: float = 5.0) -> list[tuple[Decision, str]]:
+                      horizon: float = 3.0, shot_horizon: float = 5.0,
+                      with_release: bool = False) -> list[tuple]:
     """What became of each action the team carried out, for calibrating Pr_pass and Pr_shoot.
 
     ts: the touches (`touches`), decisions: time-ordered, goal_times: the moments `team`
@@ -124,6 +125,9 @@ def decision_outcomes(ts: list[Touch], decisions: list[Decision], team: str, goa
       most goals the opponent's goalie touched the ball last (5 of 6 in seeds 209-210). The
       horizon is longer than a pass's: the ball is pushed, not kicked, and a touch that
       dribbles it into the goal lasts seconds.
+
+    Returns (decision, result) pairs, or with `with_release` (decision, result, i), i the
+    index in ts of the release touch (for `flight`).
     """
     out = []
     times = [d.t for d in decisions]
@@ -143,8 +147,28 @@ def decision_outcomes(ts: list[Touch], decisions: list[Decision], team: str, goa
             ours = next((y.t for y in ts[i + 1:] if y.team == team), np.inf)
             end = min(x.t + shot_horizon, ours)
             result = "scored" if any(x.t < g <= end for g in goal_times) else "missed"
-        out.append((d, result))
+        out.append((d, result, i) if with_release else (d, result))
     return out
+
+
+def flight(t, ball, ts: list[Touch], i: int, horizon: float = 3.0) -> tuple[float, float, float]:
+    """What the ball did after the release touch ts[i], until the next touch (another robot's).
+
+    t: (N,) frame times, ball: (N, 2) positions (the log ts was found in). Returns (after,
+    travel, heading): the s from the release to the next touch (inf if none within
+    `horizon`), the m the ball moved between the two (to the horizon if none), and the
+    direction of that displacement (rad; nan if the ball did not move).
+    """
+    t = np.asarray(t, dtype=float)
+    ball = np.asarray(ball, dtype=float)
+    t0 = ts[i].t
+    nxt = ts[i + 1].t if i + 1 < len(ts) and ts[i + 1].t - t0 <= horizon else None
+    k0 = min(int(np.searchsorted(t, t0)), len(t) - 1)
+    k1 = min(int(np.searchsorted(t, t0 + horizon if nxt is None else nxt)), len(t) - 1)
+    dx, dy = ball[k1] - ball[k0]
+    travel = float(np.hypot(dx, dy))
+    heading = float(np.arctan2(dy, dx)) if travel > 0.0 else float("nan")
+    return (float("inf") if nxt is None else nxt - t0), travel, heading
 
 
 def calibration(pairs, edges=(0.0, 0.2, 0.4, 0.6, 0.8, 1.0)) -> list[tuple[float, float, int, float, float]]:

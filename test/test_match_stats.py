@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from cmsoccer_sim.match_stats import match_stats, touches
 
@@ -84,3 +85,28 @@ def test_calibration_bins_predicted_against_observed():
     assert rows[1][2] == 2 and rows[1][4] == 1.0       # 1.0 falls in the last bin
     empty = calibration([], edges=(0.0, 1.0))
     assert empty[0][2] == 0 and np.isnan(empty[0][3])
+
+
+def test_decision_outcomes_with_release_names_the_release_touch():
+    from cmsoccer_sim.match_stats import Decision, Touch, decision_outcomes
+    ts = [Touch(1.0, "yellow", 1), Touch(1.5, "yellow", 1), Touch(2.0, "yellow", 2)]
+    out = decision_outcomes(ts, [Decision(0.9, 1, "pass", 2, 0.7)], "yellow", goal_times=[], with_release=True)
+    assert [(d.attacker, r, i) for d, r, i in out] == [(1, "received", 1)]   # the last of robot 1's touches
+
+
+def test_flight_measures_the_ball_between_release_and_next_touch():
+    import math
+    from cmsoccer_sim.match_stats import Touch, flight
+    t = np.arange(0.0, 3.0, 0.5)                       # 0, 0.5, ..., 2.5
+    ball = np.array([[0.0, 0.0], [0.0, 0.0], [0.3, 0.4], [0.6, 0.8], [0.6, 0.8], [0.6, 0.8]])
+    ts = [Touch(0.5, "yellow", 1), Touch(1.5, "blue", 0)]
+    after, travel, heading = flight(t, ball, ts, 0)
+    assert after == pytest.approx(1.0) and travel == pytest.approx(1.0)
+    assert heading == pytest.approx(math.atan2(0.8, 0.6))
+    # no next touch within the horizon: inf, and the travel up to the horizon (or the log's end)
+    after, travel, _ = flight(t, ball, ts, 0, horizon=0.5)
+    assert after == math.inf and travel == pytest.approx(0.5)
+    after, travel, _ = flight(t, ball, ts, 1)
+    assert after == math.inf and travel == pytest.approx(0.0)
+    # a ball that did not move has no direction
+    assert math.isnan(flight(t, np.zeros((6, 2)), ts, 0)[2])
