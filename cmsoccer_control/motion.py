@@ -167,14 +167,6 @@ class ControlParams:
     latency: float = 0.1
     approach_width: float = 0.08
     approach_reach: float = 0.6
-    # Experiment of 18 Dec (bench/push.py), off by default and removed in the next commit:
-    # lateral correction and a heading condition in the final approach, a point behind the
-    # ball (min(standoff, slope |across|)) while not lined up, theta' with k gamma.
-    approach_gain: float = 0.0
-    approach_heading: float = math.pi
-    approach_standoff: float = 0.0
-    gamma_gain: float = 1.0
-    approach_slope: float = 2.0
     field: Optional[Tuple[float, float]] = None
     dt: float = 1.0 / 30.0
     horizon: float = 3.0
@@ -268,7 +260,7 @@ def wheel_velocities(pose: Pose, target_xy: Sequence[float], v: float) -> Tuple[
 
 # ------------------------------------------------- target orientation
 
-def clearance_direction(pose: Pose, target: Sequence[float], c: float, k: float = 1.0) -> float:
+def clearance_direction(pose: Pose, target: Sequence[float], c: float) -> float:
     """Section 3.1, Fig. 2b: theta' = theta + sgn(gamma) min(|gamma|, atan(c/d)).
 
     theta is the direction from the robot to (x*, y*), d the distance,
@@ -285,7 +277,7 @@ def clearance_direction(pose: Pose, target: Sequence[float], c: float, k: float 
         return wrap_angle(target[2])
     theta = math.atan2(dy, dx)
     gamma = wrap_angle(theta - target[2])
-    return wrap_angle(theta + math.copysign(min(k * abs(gamma), math.atan2(c, d)), gamma))
+    return wrap_angle(theta + math.copysign(min(abs(gamma), math.atan2(c, d)), gamma))
 
 
 def clearance_room(target: Sequence[float], c: float, half_extent: Optional[Tuple[float, float]],
@@ -587,7 +579,7 @@ def _drive(pose, goal, obstacles, params, speed, c, th1=None):
     """theta' (3.1, clearance c; or th1 as given) -> theta'' (3.2) -> eq. 1 at `speed` towards goal."""
     d = math.hypot(goal[0] - pose[0], goal[1] - pose[1])
     if th1 is None:
-        th1 = clearance_direction(pose, goal, clearance_room(goal, c, params.field), params.gamma_gain if c == params.c else 1.0)
+        th1 = clearance_direction(pose, goal, clearance_room(goal, c, params.field))
     th2 = avoid_obstacles(pose, th1, obstacles, params.obstacle_clearance,
                           max_range=d, target_xy=goal)
     if d <= _EPS:
@@ -613,8 +605,7 @@ def _control_stationary(pose, target, obstacles, p: ControlParams) -> ControlOut
     return ControlOutput(v_l, v_r, th1, th2, t_hat, None, "drive")
 
 
-def final_approach(pose: Pose, target: Sequence[float], width: float, reach: float,
-                   gain: float = 0.0, heading: float = math.pi) -> Optional[float]:
+def final_approach(pose: Pose, target: Sequence[float], width: float, reach: float) -> Optional[float]:
     """Beyond the paper: theta* once the robot is lined up behind a moving target.
 
     The target is `along` ahead of the robot on the line through it with
@@ -629,24 +620,15 @@ def final_approach(pose: Pose, target: Sequence[float], width: float, reach: flo
     dx, dy = target[0] - pose[0], target[1] - pose[1]
     c, s = math.cos(target[2]), math.sin(target[2])
     along, across = dx * c + dy * s, -dx * s + dy * c
-    off = abs(wrap_angle(pose[2] - target[2]))
-    if 0.0 < along <= reach and abs(across) <= width and min(off, math.pi - off) <= heading:
-        return wrap_angle(target[2] + math.atan(gain * across))
+    if 0.0 < along <= reach and abs(across) <= width:
+        return wrap_angle(target[2])
     return None
 
 
 def _control_moving(pose, f, obstacles, p: ControlParams) -> ControlOutput:
     res = intercept(pose, f, p.weights, p.dt, p.horizon, p.v_max)
-    th = final_approach(pose, res.target, p.approach_width, p.approach_reach, p.approach_gain,
-                        p.approach_heading)
-    goal = res.target
-    if th is None and p.approach_standoff > 0.0:
-        dx, dy = goal[0] - pose[0], goal[1] - pose[1]
-        cg, sg = math.cos(goal[2]), math.sin(goal[2])
-        along, across = dx * cg + dy * sg, -dx * sg + dy * cg
-        back = p.approach_standoff if along <= 0.0 else min(p.approach_standoff, p.approach_slope * abs(across))
-        goal = (goal[0] - back * cg, goal[1] - back * sg, goal[2])
-    v_l, v_r, th1, th2 = _drive(pose, goal, obstacles, p, res.speed, p.c, th1=th)
+    th = final_approach(pose, res.target, p.approach_width, p.approach_reach)
+    v_l, v_r, th1, th2 = _drive(pose, res.target, obstacles, p, res.speed, p.c, th1=th)
     if th is not None:
         reason = "final_approach"
     else:
