@@ -11,7 +11,9 @@ the ball and to the receiver) and what became of it (received, a team-mate's, lo
    (held out) against the heuristic Pr_pass of the same passes and a constant rate: features
    that do not raise the held-out log-likelihood do not tell a pass that arrives from one that
    does not;
-3. prints the fit on all passes (slopes per unit of each clipped feature).
+3. prints the fit on all passes (slopes per unit of each clipped feature);
+4. for CSVs that have them (since match_stats.flight), what the ball did after the release, by
+   pass length: how soon another robot touched it, how far it moved, how far off the receiver.
 """
 from __future__ import annotations
 
@@ -36,10 +38,13 @@ FEATURES = {
 }
 
 
+FLIGHT = ("after", "travel", "aim_error")   # what the ball did after the release (match_stats.flight)
+
+
 def read_passes(paths):
     """(seeds, matches, predicted Pr_pass, results, {feature: array}) of the passes in the CSV files;
     matches = the number of (selector, seed) pairs with a pass."""
-    seeds, matches, pr, res, feats = [], set(), [], [], {k: [] for k in FEATURES}
+    seeds, matches, pr, res, feats = [], set(), [], [], {k: [] for k in (*FEATURES, *FLIGHT)}
     for path in paths:
         with open(path, newline="") as f:
             for row in csv.DictReader(f):
@@ -51,12 +56,31 @@ def read_passes(paths):
                 matches.add((row["selector"], row["seed"]))
                 pr.append(float(row["pr"]))
                 res.append(row["result"])
-                for k in FEATURES:
-                    feats[k].append(float(row[k]))
+                for k in (*FEATURES, *FLIGHT):
+                    feats[k].append(float(row.get(k) or "nan"))
     if not seeds:
         raise SystemExit(f"no passes in {', '.join(paths)} (made with --outcomes-csv?)")
     return (np.array(seeds), len(matches), np.array(pr), np.array(res),
             {k: np.array(v) for k, v in feats.items()})
+
+
+def print_flight(feats, res) -> None:
+    """What the ball did after the release, by pass length (CSVs made since flight was recorded)."""
+    after, travel, aim = feats["after"], feats["travel"], feats["aim_error"]
+    rows = []
+    edges = FEATURES["length"][1]
+    for lo, hi in zip(edges, edges[1:]):
+        m = (feats["length"] >= lo) & (feats["length"] < hi) & np.isfinite(travel)
+        if not m.any():
+            continue
+        a_m = aim[m][np.isfinite(aim[m])]
+        rows.append([f"{lo:g}-{hi:g}", int(m.sum()), f"{np.mean(after[m] <= 0.5):.2f}",
+                     f"{np.median(after[m]):.2f}", f"{np.median(travel[m]):.2f}", f"{np.mean(travel[m] < 0.2):.2f}",
+                     f"{np.median(a_m):.0f}" if len(a_m) else "-", f"{np.mean(a_m <= 20.0):.2f}" if len(a_m) else "-",
+                     f"{np.mean(res[m] == 'received'):.2f}"])
+    print("\nafter the release, by pass length (match_stats.flight: next touch by another robot within 3 s)\n")
+    print(table(["length (m)", "passes", "next touch within 0.5 s", "median s to it", "median travel (m)",
+                 "travel under 0.2 m", "median aim error (deg)", "aim within 20 deg", "received"], rows))
 
 
 def design(feats) -> np.ndarray:
@@ -98,6 +122,9 @@ def main():
     print(table(["term", "clip", "coefficient"],
                 [["intercept", "", f"{coef[0]:+.2f}"]]
                 + [[k, f"{lo:g}..{hi:g}", f"{c:+.2f}"] for (k, ((lo, hi), _)), c in zip(FEATURES.items(), coef[1:])]))
+
+    if np.isfinite(feats["travel"]).any():
+        print_flight(feats, res)
 
     if a.png:
         plt = pyplot()

@@ -19,12 +19,14 @@ ball's speed, the time to the contact, the robot's heading error. A trial with n
 within 4 s counts as not touched.
 
 Every run plays the default ControlParams first (the baseline), then each --variant
-(ControlParams overrides), and prints one table of all of them.
+(ControlParams overrides), and prints one table of all of them. (Commit 6e30319 had
+extra approach knobs, tried with this benchmark and removed; README "Team play".)
 """
 from __future__ import annotations
 
 import argparse
 import math
+import shlex
 
 import numpy as np
 
@@ -134,7 +136,8 @@ def main():
         rows.append([name, f"{100 * s['touched']:.0f} %", f"{s['t']:.2f}", f"{s['err_med']:.1f}", f"{s['err_p75']:.1f}",
                      f"{100 * s['within10']:.0f} %", f"{100 * s['within20']:.0f} %", f"{s['speed']:.2f}",
                      f"{s['heading']:.1f}"])
-    print(f"# python bench/push.py --n {a.n} --seed {a.seed}" + (" --variant " + " ".join(a.variant) if a.variant else ""))
+    variants_arg = " --variant " + " ".join(shlex.quote(v) for v in a.variant) if a.variant else ""
+    print(f"# python bench/push.py --n {a.n} --seed {a.seed}{variants_arg}")
     print(table(["variant", "touched in 4 s", "median time to contact (s)", "push error median (deg)", "p75",
                  "within 10 deg", "within 20 deg", "ball speed median (m/s)", "heading error median (deg)"], rows))
     if a.png:
@@ -142,7 +145,8 @@ def main():
         fig, ax = plt.subplots(figsize=(7, 4))
         for name, s in sums:
             e = np.sort(s["errors"])
-            ax.step(e, np.arange(1, len(e) + 1) / a.n, where="post", label=f"{name} ({100 * s['touched']:.0f} % touched)")
+            ax.step(e, np.arange(1, len(e) + 1) / a.n, where="post",
+                    label=f"{name} ({100 * s['touched']:.0f} % touched)")
         ax.set_xlabel("push error: ball direction - theta* (deg), 0.13 s after contact")
         ax.set_ylabel("fraction of trials")
         ax.set_xlim(0, 90)
