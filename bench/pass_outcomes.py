@@ -12,8 +12,9 @@ the ball and to the receiver) and what became of it (received, a team-mate's, lo
    that do not raise the held-out log-likelihood do not tell a pass that arrives from one that
    does not;
 3. prints the fit on all passes (slopes per unit of each clipped feature);
-4. for CSVs that have them (since match_stats.flight), what the ball did after the release, by
-   pass length: how soon another robot touched it, how far it moved, how far off the receiver.
+4. for CSVs that have them (since match_stats.flight), what the ball did after it left the
+   passer, by pass length: how soon another robot touched it, how far it got, how far off the
+   receiver it went.
 """
 from __future__ import annotations
 
@@ -65,22 +66,29 @@ def read_passes(paths):
 
 
 def print_flight(feats, res) -> None:
-    """What the ball did after the release, by pass length (CSVs made since flight was recorded)."""
+    """What the ball did after it left the passer, by pass length (CSVs made since flight was recorded)."""
     after, travel, aim = feats["after"], feats["travel"], feats["aim_error"]
+    have = np.isfinite(travel)
+    if not have.all():
+        print(f"\n({int((~have).sum())} passes from CSVs made before flight was recorded are left out below)")
     rows = []
     edges = FEATURES["length"][1]
     for lo, hi in zip(edges, edges[1:]):
-        m = (feats["length"] >= lo) & (feats["length"] < hi) & np.isfinite(travel)
+        m = (feats["length"] >= lo) & (feats["length"] < hi) & have
         if not m.any():
             continue
-        a_m = aim[m][np.isfinite(aim[m])]
-        rows.append([f"{lo:g}-{hi:g}", int(m.sum()), f"{np.mean(after[m] <= 0.5):.2f}",
-                     f"{np.median(after[m]):.2f}", f"{np.median(travel[m]):.2f}", f"{np.mean(travel[m] < 0.2):.2f}",
-                     f"{np.median(a_m):.0f}" if len(a_m) else "-", f"{np.mean(a_m <= 20.0):.2f}" if len(a_m) else "-",
+        moved = m & np.isfinite(aim)
+        rows.append([f"{lo:g}-{hi:g}", int(m.sum()), f"{np.mean(after[m] == 0.0):.2f}",
+                     f"{np.mean(after[m] <= 0.5):.2f}", f"{np.median(travel[m]):.2f}",
+                     f"{np.mean(travel[m] < 0.2):.2f}", int(moved.sum()),
+                     f"{np.median(aim[moved]):.0f}" if moved.any() else "-",
+                     f"{np.mean(aim[moved] <= 20.0):.2f}" if moved.any() else "-",
                      f"{np.mean(res[m] == 'received'):.2f}"])
-    print("\nafter the release, by pass length (match_stats.flight: next touch by another robot within 3 s)\n")
-    print(table(["length (m)", "passes", "next touch within 0.5 s", "median s to it", "median travel (m)",
-                 "travel under 0.2 m", "median aim error (deg)", "aim within 20 deg", "received"], rows))
+    print("\nafter the ball left the passer, by pass length (match_stats.flight: until the next touch by "
+          "another robot, within 3 s, or the ball's placing)\n")
+    print(table(["length (m)", "passes", "next touch before it left", "next touch within 0.5 s",
+                 "median displacement (m)", "displacement under 0.2 m", "passes that moved the ball",
+                 "their median aim error (deg)", "aim within 20 deg", "received"], rows))
 
 
 def design(feats) -> np.ndarray:

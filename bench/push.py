@@ -9,14 +9,16 @@ goes is therefore where the robot's centre is when it meets the ball, not which 
 faces; bench/motion.py's "touch facing within 20 deg" measures the heading.
 
 Each trial (seeded, the same trials for every variant): a resting ball at a random point
-of the middle of the field, one robot 0.3-0.9 m from it at a random bearing and heading,
+of the middle of the field, one robot 0.3-0.9 m from it at a random bearing and heading
+(within |x| <= 1.2 m, |y| <= 0.55 m),
 and a random theta*; the other robots parked along the side walls. The robot is driven as
 the team drives its active robot: `motion.control_step` on the ball's predicted path
 (`ball_filter.predict_trajectory`) with theta*, its commands acting 17 ms after the
 frame, two frames in three (as bench/quick_match.py). Recorded, 4 frames (0.13 s) after
 the first contact: the angle between the ball's velocity and theta* (the push error), the
-ball's speed, the time to the contact, the robot's heading error. A trial with no contact
-within 4 s counts as not touched.
+ball's speed; the time to the contact and the robot's heading error there. A trial with no
+contact within 4 s counts as not touched (and as a miss in "within 10 / 20 deg"); the
+medians are over the touched trials.
 
 Every run plays the default ControlParams first (the baseline), then each --variant
 (ControlParams overrides), and prints one table of all of them. (Commit 6e30319 had
@@ -50,20 +52,23 @@ def trial_setups(n: int, seed: int) -> list[tuple]:
     """(ball x, y, robot x, y, phi, theta*) of n seeded trials."""
     rng = np.random.default_rng(seed)
     out = []
-    for _ in range(n):
+    while len(out) < n:
         bx, by = rng.uniform(-0.5, 0.5), rng.uniform(-0.3, 0.3)
         d, a = rng.uniform(0.3, 0.9), rng.uniform(-math.pi, math.pi)
-        out.append((bx, by, bx + d * math.cos(a), by + d * math.sin(a), rng.uniform(-math.pi, math.pi),
-                    rng.uniform(-math.pi, math.pi)))
+        rx, ry = bx + d * math.cos(a), by + d * math.sin(a)
+        phi, th_star = rng.uniform(-math.pi, math.pi), rng.uniform(-math.pi, math.pi)
+        if abs(rx) <= 1.2 and abs(ry) <= 0.55:   # clear of the walls and of the parked robots
+            out.append((bx, by, rx, ry, phi, th_star))
     return out
 
 
 def play(setups, ctrl: ControlParams) -> list:
-    """One result per setup: None (no contact) or (push error deg, ball speed, contact time, heading error deg)."""
+    """One result per setup: None (no contact) or (push error deg, ball speed, contact time, heading error deg
+    at the contact)."""
     world = World(WorldParams())
     for team in ("yellow", "blue"):
         for i in range(5):
-            world.place_robot(team, i, -1.2 + 0.3 * i, 0.74 if team == "blue" else -0.74, 0.0)
+            world.place_robot(team, i, -1.2 + 0.3 * i, 0.68 if team == "blue" else -0.68, 0.0)
     steps = max(1, round(DT / world.params.physics_dt))
     reach = ROBOT_RADIUS + BALL_RADIUS + 0.005
     results = []
@@ -77,7 +82,7 @@ def play(setups, ctrl: ControlParams) -> list:
             x, y, vx, vy = world.ball_state()
             if contact is not None and k - contact == AFTER:
                 res = (abs(math.degrees(wrap_angle(math.atan2(vy, vx) - th_star))), math.hypot(vx, vy),
-                       contact * DT, abs(math.degrees(wrap_angle(pose[2] - th_star))))
+                       contact * DT, abs(math.degrees(wrap_angle(contact_phi - th_star))))
                 break
             if k % 3 != 2:   # the radio's 20 Hz
                 path = np.vstack([[x, y], predict_trajectory(x, y, vx, vy, 2.0, DT)])
@@ -92,9 +97,9 @@ def play(setups, ctrl: ControlParams) -> list:
                 x2, y2, _, _ = world.ball_state()
                 p2 = world.robot_pose(*ROBOT)
                 if math.hypot(p2[0] - x2, p2[1] - y2) < reach:
-                    contact = k
+                    contact, contact_phi = k + 1, p2[2]   # the state after frame k's steps is frame k + 1's
         world.set_wheels(*ROBOT, 0.0, 0.0)
-        world.place_robot(*ROBOT, 1.0, -0.74, 0.0)
+        world.place_robot(*ROBOT, 1.0, -0.68, 0.0)
         results.append(res)
     world.close()
     return results
@@ -104,9 +109,10 @@ def summarize(results) -> dict:
     ok = [r for r in results if r is not None]
     err = np.array([r[0] for r in ok])
     pct = lambda a, q: float(np.percentile(a, q)) if len(a) else math.nan
+    # within 10 / 20 deg: of all trials (a trial with no contact is a miss), as the chart's curves
     return dict(touched=len(ok) / len(results), err_med=pct(err, 50), err_p75=pct(err, 75),
-                within10=float(np.mean(err < 10.0)) if len(ok) else math.nan,
-                within20=float(np.mean(err < 20.0)) if len(ok) else math.nan,
+                within10=float(np.sum(err < 10.0)) / len(results),
+                within20=float(np.sum(err < 20.0)) / len(results),
                 speed=pct([r[1] for r in ok], 50), t=pct([r[2] for r in ok], 50),
                 heading=pct([r[3] for r in ok], 50), errors=err)
 
@@ -139,7 +145,8 @@ def main():
     variants_arg = " --variant " + " ".join(shlex.quote(v) for v in a.variant) if a.variant else ""
     print(f"# python bench/push.py --n {a.n} --seed {a.seed}{variants_arg}")
     print(table(["variant", "touched in 4 s", "median time to contact (s)", "push error median (deg)", "p75",
-                 "within 10 deg", "within 20 deg", "ball speed median (m/s)", "heading error median (deg)"], rows))
+                 "within 10 deg (of all)", "within 20 deg (of all)", "ball speed median (m/s)",
+                 "heading error at contact, median (deg)"], rows))
     if a.png:
         plt = pyplot()
         fig, ax = plt.subplots(figsize=(7, 4))

@@ -52,9 +52,10 @@ from cmsoccer_sim.world import World, WorldParams
 # the smallest lane gap of an opponent between ball and receiver (inf: none; team_play.lane_gaps),
 # how much farther from the goal the receiver is (team_play.pass_back; negative: forward), and the
 # nearest opponent's distance to the ball and to the receiver (m).
-# What the ball did after the release (match_stats.flight), for every action: the s to the next touch
-# (inf: none within 3 s), the m it moved until then, and for a pass the angle (deg) between that
-# movement and the direction from the ball to the receiver at the release.
+# What the ball did after it left the releasing robot (match_stats.flight), for every action: the s
+# to the next touch (0: it began before the ball left; inf: none within 3 s, or the ball was placed
+# first), the m between where the ball left and where it was then, and for a pass the angle (deg)
+# between that displacement and the direction from the ball to the receiver at the release touch.
 OUTCOME_FEATURES = ("width", "distance", "length", "lane_gap", "back", "ball_press", "receiver_press",
                     "after", "travel", "aim_error")
 APPLY_STEP = 4      # physics steps (of 8 per frame) before a frame's commands act
@@ -92,6 +93,7 @@ def play(selector: str, seconds: float, seed: int, team_kw: dict, opponent: str 
     robots_log = {ours: np.zeros((n_frames, ROBOTS_PER_TEAM, 2)), theirs: np.zeros((n_frames, ROBOTS_PER_TEAM, 2))}
     pending: dict = {}
     goals: list = []
+    placed: list = []   # times at which the referee placed the ball (kickoff, unstick): flights end there
     roles_log: list = []
     actions: dict = {}
     decisions: list = []   # the chosen action of every planning frame (match_stats.Decision)
@@ -145,9 +147,11 @@ def play(selector: str, seconds: float, seed: int, team_kw: dict, opponent: str 
             if action == "kickoff":
                 kickoff()
                 pending = {}
+                placed.append(t + DT)
             elif action == "unstick":
                 robots = [world.robot_pose(*key)[:2] for key in world.robots]
                 world.place_ball(*referee.free_point((bx, by), robots))
+                placed.append(t + DT)
         if k % 1800 == 0 and k:
             progress(f"{selector} seed {seed}: {t / 60:.0f} min, yellow {ref.score['yellow']} - "
                      f"blue {ref.score['blue']} ({time.monotonic() - t_wall:.0f} s wall)")
@@ -172,7 +176,7 @@ def play(selector: str, seconds: float, seed: int, team_kw: dict, opponent: str 
                      back=pass_back(ball, recv, goal),
                      ball_press=float(np.min(np.hypot(*(opp_k - ball).T))),
                      receiver_press=float(np.min(np.hypot(*(opp_k - recv).T))))
-        f["after"], f["travel"], heading = match_stats.flight(t_log, ball_log, ts, i)
+        f["after"], f["travel"], heading = match_stats.flight(t_log, ball_log, robots_log, ts, i, cuts=placed)
         if d.action == "pass" and math.isfinite(heading):
             k0 = min(int(round(ts[i].t / DT)), n_frames - 1)
             to_recv = robots_log[ours][k0, d.receiver] - ball_log[k0]

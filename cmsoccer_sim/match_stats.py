@@ -151,24 +151,43 @@ def decision_outcomes(ts: list[Touch], decisions: list[Decision], team: str, goa
     return out
 
 
-def flight(t, ball, ts: list[Touch], i: int, horizon: float = 3.0) -> tuple[float, float, float]:
-    """What the ball did after the release touch ts[i], until the next touch (another robot's).
+def flight(t, ball, robots: dict, ts: list[Touch], i: int, horizon: float = 3.0, cuts=(),
+           touch_margin: float = 0.01) -> tuple[float, float, float]:
+    """What the ball did after it left the robot of the release touch ts[i], until the next touch.
 
-    t: (N,) frame times, ball: (N, 2) positions (the log ts was found in). Returns (after,
-    travel, heading): the s from the release to the next touch (inf if none within
-    `horizon`), the m the ball moved between the two (to the horizon if none), and the
-    direction of that displacement (rad; nan if the ball did not move).
+    t: (N,) frame times, ball: (N, 2), robots: team -> (N, 5, 2), the log ts was found in
+    (`touches`, same touch_margin); ts[i] is the first frame of the robot's last contact. The
+    ball leaves at the first frame at or after it with the ball out of that robot's reach. The
+    next touch is ts[i + 1] (another robot's, or the same robot's later contact), if it starts
+    within `horizon` s of ts[i]; `cuts` are times at which the ball was placed (a kickoff, an
+    unstick): the flight ends at the frame before the first cut after ts[i]. Returns (after,
+    travel, heading): the s from the leaving to the next touch (0 if it began before the ball
+    left: blocked at the foot; inf if none, or a cut or the log's end came first), the straight-
+    line distance (m) between where the ball left and where it was at the end, and that
+    displacement's direction (rad; nan if the ball did not move).
     """
     t = np.asarray(t, dtype=float)
     ball = np.asarray(ball, dtype=float)
-    t0 = ts[i].t
-    nxt = ts[i + 1].t if i + 1 < len(ts) and ts[i + 1].t - t0 <= horizon else None
-    k0 = min(int(np.searchsorted(t, t0)), len(t) - 1)
-    k1 = min(int(np.searchsorted(t, t0 + horizon if nxt is None else nxt)), len(t) - 1)
-    dx, dy = ball[k1] - ball[k0]
+    last = len(t) - 1
+    reach = ROBOT_RADIUS + BALL_RADIUS + touch_margin
+    x = ts[i]
+    k0 = min(int(np.searchsorted(t, x.t)), last)
+    cut = min((c for c in cuts if c > x.t), default=np.inf)
+    k_end = last if not np.isfinite(cut) else max(k0, int(np.searchsorted(t, cut)) - 1)
+    d = np.linalg.norm(np.asarray(robots[x.team])[k0:k_end + 1, x.robot] - ball[k0:k_end + 1], axis=1)
+    away = np.flatnonzero(d > reach)
+    k_leave = k0 + int(away[0]) if len(away) else k_end
+    nxt = ts[i + 1] if i + 1 < len(ts) and ts[i + 1].t - x.t <= horizon else None
+    k1 = None if nxt is None else int(np.searchsorted(t, nxt.t))
+    if k1 is not None and k1 > k_end:
+        k1 = None                      # the ball was placed before the next touch
+    if k1 is not None and k1 <= k_leave:
+        return 0.0, 0.0, float("nan")
+    k_stop = k1 if k1 is not None else min(k_end, int(np.searchsorted(t, x.t + horizon)))
+    dx, dy = ball[k_stop] - ball[k_leave]
     travel = float(np.hypot(dx, dy))
     heading = float(np.arctan2(dy, dx)) if travel > 0.0 else float("nan")
-    return (float("inf") if nxt is None else nxt - t0), travel, heading
+    return (float("inf") if k1 is None else float(t[k1] - t[k_leave])), travel, heading
 
 
 def calibration(pairs, edges=(0.0, 0.2, 0.4, 0.6, 0.8, 1.0)) -> list[tuple[float, float, int, float, float]]:

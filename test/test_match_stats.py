@@ -94,19 +94,29 @@ def test_decision_outcomes_with_release_names_the_release_touch():
     assert [(d.attacker, r, i) for d, r, i in out] == [(1, "received", 1)]   # the last of robot 1's touches
 
 
-def test_flight_measures_the_ball_between_release_and_next_touch():
+def test_flight_measures_the_ball_from_leaving_the_robot_to_the_next_touch():
     import math
     from cmsoccer_sim.match_stats import Touch, flight
-    t = np.arange(0.0, 3.0, 0.5)                       # 0, 0.5, ..., 2.5
-    ball = np.array([[0.0, 0.0], [0.0, 0.0], [0.3, 0.4], [0.6, 0.8], [0.6, 0.8], [0.6, 0.8]])
-    ts = [Touch(0.5, "yellow", 1), Touch(1.5, "blue", 0)]
-    after, travel, heading = flight(t, ball, ts, 0)
-    assert after == pytest.approx(1.0) and travel == pytest.approx(1.0)
-    assert heading == pytest.approx(math.atan2(0.8, 0.6))
-    # no next touch within the horizon: inf, and the travel up to the horizon (or the log's end)
-    after, travel, _ = flight(t, ball, ts, 0, horizon=0.5)
-    assert after == math.inf and travel == pytest.approx(0.5)
-    after, travel, _ = flight(t, ball, ts, 1)
-    assert after == math.inf and travel == pytest.approx(0.0)
+    t = np.arange(8) * 0.5
+    ball = np.array([[0.0, 0.0]] * 3 + [[0.3, 0.4], [0.6, 0.8], [0.6, 0.8], [0.6, 0.8], [0.6, 0.8]])
+    far = np.full((8, 5, 2), 5.0)
+    yellow, blue = far.copy(), far.copy()
+    yellow[1:3, 1] = [-0.08, 0.0]            # robot 1 in contact at frames 1 and 2; the ball leaves at 3 ...
+    blue[4:, 0] = [0.66, 0.8]                # ... and blue 0 touches it at frame 4
+    robots = {"yellow": yellow, "blue": blue}
+    ts = [Touch(0.5, "yellow", 1), Touch(2.0, "blue", 0)]
+    after, travel, heading = flight(t, ball, robots, ts, 0)
+    assert after == pytest.approx(0.5) and travel == pytest.approx(0.5)      # frame 3 to frame 4
+    assert heading == pytest.approx(math.atan2(0.4, 0.3))
+    # the next touch began while the robot still had the ball: blocked at the foot
+    assert flight(t, ball, robots, [Touch(0.5, "yellow", 1), Touch(1.0, "blue", 0)], 0)[:2] == (0.0, 0.0)
+    # the ball placed (kickoff, unstick) before the next touch: no next touch, travel up to the frame
+    # before the placing; a placing after the touch changes nothing
+    after, travel, _ = flight(t, ball, robots, ts, 0, cuts=[1.75])
+    assert after == math.inf and travel == pytest.approx(0.0)             # frame 3 to 3
+    assert flight(t, ball, robots, ts, 0, cuts=[3.0])[:2] == pytest.approx((0.5, 0.5))
+    # no next touch within the horizon: inf, and the travel up to the horizon
+    after, travel, _ = flight(t, ball, robots, ts, 0, horizon=1.4)
+    assert after == math.inf and travel == pytest.approx(0.5)             # frame 3 to frame 4 (1.9 s)
     # a ball that did not move has no direction
-    assert math.isnan(flight(t, np.zeros((6, 2)), ts, 0)[2])
+    assert math.isnan(flight(t, np.zeros((8, 2)), {"yellow": far, "blue": far}, ts, 0)[2])
