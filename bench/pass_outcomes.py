@@ -65,20 +65,20 @@ def read_passes(paths):
             {k: np.array(v) for k, v in feats.items()})
 
 
-def print_flight(feats, res) -> None:
-    """What the ball did after it left the passer, by pass length (CSVs made since flight was recorded)."""
+def print_flight(length_bands, feats, res) -> None:
+    """What the ball did after it left the passer, by pass length (CSVs made since flight was recorded);
+    length_bands: (label, mask) of the passes, as the feature table's."""
     after, travel, aim = feats["after"], feats["travel"], feats["aim_error"]
     have = np.isfinite(travel)
     if not have.all():
         print(f"\n({int((~have).sum())} passes from CSVs made before flight was recorded are left out below)")
     rows = []
-    edges = FEATURES["length"][1]
-    for lo, hi in zip(edges, edges[1:]):
-        m = (feats["length"] >= lo) & (feats["length"] < hi) & have
+    for label, band in length_bands:
+        m = band & have
         if not m.any():
             continue
         moved = m & np.isfinite(aim)
-        rows.append([f"{lo:g}-{hi:g}", int(m.sum()), f"{np.mean(after[m] == 0.0):.2f}",
+        rows.append([label, int(m.sum()), f"{np.mean(after[m] == 0.0):.2f}",
                      f"{np.mean(after[m] <= 0.5):.2f}", f"{np.median(travel[m]):.2f}",
                      f"{np.mean(travel[m] < 0.2):.2f}", int(moved.sum()),
                      f"{np.median(aim[moved]):.0f}" if moved.any() else "-",
@@ -132,7 +132,7 @@ def main():
                 + [[k, f"{lo:g}..{hi:g}", f"{c:+.2f}"] for (k, ((lo, hi), _)), c in zip(FEATURES.items(), coef[1:])]))
 
     if np.isfinite(feats["travel"]).any():
-        print_flight(feats, res)
+        print_flight(bands["length"], feats, res)
 
     if a.png:
         plt = pyplot()

@@ -33,16 +33,17 @@ import shlex
 import numpy as np
 
 from common import parse_value, progress, pyplot, table  # noqa: I001
+from quick_match import APPLY_STEP  # physics steps before a frame's commands act, as in the quick match
 
 from cmsoccer_control.ball_filter import predict_trajectory
 from cmsoccer_control.motion import ControlParams, control_step
-from cmsoccer_control.team_plan import DT
+from cmsoccer_control.team_plan import DT, TeamParams
 from cmsoccer_control.weights import load_weights
-from cmsoccer_msgs_py.field import BALL_RADIUS, HALF_LENGTH, HALF_WIDTH, ROBOT_RADIUS, wrap_angle
+from cmsoccer_msgs_py.field import HALF_LENGTH, HALF_WIDTH, wrap_angle
 from cmsoccer_msgs_py.paths import config_file
+from cmsoccer_sim.match_stats import touch_reach
 from cmsoccer_sim.world import World, WorldParams
 
-APPLY_STEP = 4        # physics steps (of 8 per frame) before a frame's commands act, as quick_match
 AFTER = 4             # frames after the first contact at which the ball's velocity is read
 SECONDS = 4.0         # per trial
 ROBOT = ("yellow", 1)
@@ -70,7 +71,8 @@ def play(setups, ctrl: ControlParams) -> list:
         for i in range(5):
             world.place_robot(team, i, -1.2 + 0.3 * i, 0.68 if team == "blue" else -0.68, 0.0)
     steps = max(1, round(DT / world.params.physics_dt))
-    reach = ROBOT_RADIUS + BALL_RADIUS + 0.005
+    reach = touch_reach(0.005)
+    horizon = TeamParams().horizon   # the ball path the team hands its active robot
     results = []
     for bx, by, rx, ry, phi, th_star in setups:
         world.place_ball(bx, by)
@@ -85,7 +87,7 @@ def play(setups, ctrl: ControlParams) -> list:
                        contact * DT, abs(math.degrees(wrap_angle(contact_phi - th_star))))
                 break
             if k % 3 != 2:   # the radio's 20 Hz
-                path = np.vstack([[x, y], predict_trajectory(x, y, vx, vy, 2.0, DT)])
+                path = np.vstack([[x, y], predict_trajectory(x, y, vx, vy, horizon, DT)])
                 out = control_step(pose, np.column_stack([path, np.full(len(path), th_star)]), np.zeros((0, 2)),
                                    ctrl)
                 pending = (out.v_l, out.v_r)

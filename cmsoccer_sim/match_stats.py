@@ -37,9 +37,14 @@ class MatchStats:
     shots: dict = field(default_factory=lambda: {t: 0 for t in TEAMS})
 
 
+def touch_reach(touch_margin: float = 0.01) -> float:
+    """The centre distance (m) within which a robot touches the ball: contact plus `touch_margin`."""
+    return ROBOT_RADIUS + BALL_RADIUS + touch_margin
+
+
 def touches(t, ball, robots: dict, touch_margin: float = 0.01) -> list[Touch]:
     """First frame of each contact. robots: team -> (N, 5, 2) positions (NaN = absent)."""
-    reach = ROBOT_RADIUS + BALL_RADIUS + touch_margin
+    reach = touch_reach(touch_margin)
     out, prev = [], set()
     for k in range(len(t)):
         now = set()
@@ -169,7 +174,7 @@ def flight(t, ball, robots: dict, ts: list[Touch], i: int, horizon: float = 3.0,
     t = np.asarray(t, dtype=float)
     ball = np.asarray(ball, dtype=float)
     last = len(t) - 1
-    reach = ROBOT_RADIUS + BALL_RADIUS + touch_margin
+    reach = touch_reach(touch_margin)
     x = ts[i]
     k0 = min(int(np.searchsorted(t, x.t)), last)
     cut = min((c for c in cuts if c > x.t), default=np.inf)
