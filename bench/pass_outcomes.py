@@ -14,7 +14,10 @@ the ball and to the receiver) and what became of it (received, a team-mate's, lo
 3. prints the fit on all passes (slopes per unit of each clipped feature);
 4. for CSVs that have them (since match_stats.flight), what the ball did after it left the
    passer, by pass length: how soon another robot touched it, how far it got, how far off the
-   receiver it went.
+   receiver it went;
+5. for CSVs that have the receiver's time and the lane gaps (since they were recorded), fits
+   pr_pass's own parameters (pr_fit.fit_pr_pass), held out as in 2, and prints them as
+   `--prob k=v` overrides for quick_match, with predicted against received by band.
 """
 from __future__ import annotations
 
@@ -26,7 +29,9 @@ import numpy as np
 
 from common import progress, pyplot, table  # noqa: I001
 
-from cmsoccer_control.pr_fit import fit_logistic, log_likelihood, logistic
+from cmsoccer_control.pr_fit import PASS_GRID, fit_logistic, fit_pr_pass, log_likelihood, logistic
+from cmsoccer_control.team_play import ProbabilityParams, pr_pass_from
+from cmsoccer_sim.match_stats import calibration
 
 # feature: (clip to [lo, hi] for the fit, band edges for the tables)
 # (bands are [lo, hi); a feature that is inf, a lane with no opponent in it, gets a band of its own)
@@ -40,12 +45,14 @@ FEATURES = {
 
 
 FLIGHT = ("after", "travel", "aim_error")   # what the ball did after the release (match_stats.flight)
+PR_PASS = ("receiver_time",)                # with the lane gaps, pr_pass's own features
 
 
 def read_passes(paths):
     """(seeds, matches, predicted Pr_pass, results, {feature: array}) of the passes in the CSV files;
     matches = the number of (selector, seed) pairs with a pass."""
-    seeds, matches, pr, res, feats = [], set(), [], [], {k: [] for k in (*FEATURES, *FLIGHT)}
+    seeds, matches, pr, res, gaps = [], set(), [], [], []
+    feats = {k: [] for k in (*FEATURES, *FLIGHT, *PR_PASS)}
     for path in paths:
         with open(path, newline="") as f:
             for row in csv.DictReader(f):
@@ -57,12 +64,16 @@ def read_passes(paths):
                 matches.add((row["selector"], row["seed"]))
                 pr.append(float(row["pr"]))
                 res.append(row["result"])
-                for k in (*FEATURES, *FLIGHT):
+                for k in (*FEATURES, *FLIGHT, *PR_PASS):
                     feats[k].append(float(row.get(k) or "nan"))
+                gaps.append([float(g) for g in (row.get("lane_gaps") or "").split()])
     if not seeds:
         raise SystemExit(f"no passes in {', '.join(paths)} (made with --outcomes-csv?)")
-    return (np.array(seeds), len(matches), np.array(pr), np.array(res),
-            {k: np.array(v) for k, v in feats.items()})
+    feats = {k: np.array(v) for k, v in feats.items()}
+    feats["lane_gaps"] = np.full((len(gaps), max(map(len, gaps), default=0) or 1), np.inf)   # padded with inf
+    for i, g in enumerate(gaps):
+        feats["lane_gaps"][i, :len(g)] = g
+    return np.array(seeds), len(matches), np.array(pr), np.array(res), feats
 
 
 def print_flight(length_bands, feats, res) -> None:
@@ -89,6 +100,39 @@ def print_flight(length_bands, feats, res) -> None:
     print(table(["length (m)", "passes", "next touch before it left", "next touch within 0.5 s",
                  "median displacement (m)", "displacement under 0.2 m", "passes that moved the ball",
                  "their median aim error (deg)", "aim within 20 deg", "received"], rows))
+
+
+def print_pr_pass_fit(seeds, pr, got, feats) -> None:
+    """Step 5: pr_pass's parameters fitted to the passes with a recorded receiver time."""
+    have = np.isfinite(feats["receiver_time"])
+    if not have.any():
+        return
+    seeds, pr, got = seeds[have], pr[have], got[have]
+    x = (feats["length"][have], feats["lane_gaps"][have], feats["receiver_time"][have], feats["back"][have])
+    base = ProbabilityParams()
+    p_base = pr_pass_from(*x, base)
+    print(f"\npr_pass's own parameters fitted (pr_fit.fit_pr_pass) to the {int(have.sum())} passes with a recorded "
+          f"receiver time; pr_pass_from on the recorded features is the Pr_pass played within "
+          f"{np.max(np.abs(p_base - pr)):.1g}\n")
+    odd = seeds % 2 == 1
+    progress(f"fitting pr_pass on the {int(odd.sum())} passes of odd seeds ...")
+    half = fit_pr_pass(*(f[odd] for f in x), got[odd], base)
+    progress("fitting pr_pass on all ...")
+    fit = fit_pr_pass(*x, got, base)
+    print(table(["pr_pass", f"log L of the {int((~odd).sum())} passes of even seeds"],
+                [["defaults (as played)", f"{log_likelihood(p_base[~odd], got[~odd]):.1f}"],
+                 ["fit on odd seeds", f"{log_likelihood(pr_pass_from(*(f[~odd] for f in x), half.params), got[~odd]):.1f}"],
+                 ["constant (odd seeds' rate)", f"{log_likelihood(np.full((~odd).sum(), got[odd].mean()), got[~odd]):.1f}"]]))
+    print()
+    print(table(["parameter", "default", "fit on odd seeds", "fit on all"],
+                [[k, f"{getattr(base, k):.3g}", f"{getattr(half.params, k):.3g}", f"{getattr(fit.params, k):.3g}"]
+                 for k in PASS_GRID]))
+    print("\nquick_match: --prob " + " ".join(f"{k}={getattr(fit.params, k):.3g}" for k in PASS_GRID))
+    p_fit = pr_pass_from(*x, fit.params)
+    print()
+    print(table(["pr_pass", "band", "passes", "mean predicted", "received"],
+                [[name, f"{lo:.1f}-{hi:.1f}", n, f"{m:.2f}", f"{o:.2f}"] for name, p in (("defaults", p_base), ("fit", p_fit))
+                 for lo, hi, n, m, o in calibration(list(zip(p, got))) if n]))
 
 
 def design(feats) -> np.ndarray:
@@ -133,6 +177,7 @@ def main():
 
     if np.isfinite(feats["travel"]).any():
         print_flight(bands["length"], feats, res)
+    print_pr_pass_fit(seeds, pr, got, feats)
 
     if a.png:
         plt = pyplot()

@@ -51,13 +51,15 @@ from cmsoccer_sim.world import World, WorldParams
 # --outcomes-csv: a shot's open width w (rad) and distance to the goal centre D (m); a pass's length,
 # the smallest lane gap of an opponent between ball and receiver (inf: none; team_play.lane_gaps),
 # how much farther from the goal the receiver is (team_play.pass_back; negative: forward), and the
-# nearest opponent's distance to the ball and to the receiver (m).
+# nearest opponent's distance to the ball and to the receiver (m), and the receiver's time (s) that its
+# Pr_pass took (team_play.Candidate.receiver_time); a last column, lane_gaps, lists every lane gap
+# (space-separated), what pr_fit.fit_pr_pass needs for pr_pass's p_clear.
 # What the ball did after it left the releasing robot (match_stats.flight), for every action: the s
 # to the next touch (0: it began before the ball left; inf: none within 3 s, or the ball was placed
 # first), the m between where the ball left and where it was then, and for a pass the angle (deg)
 # between that displacement and the direction from the ball to the receiver at the release touch.
 OUTCOME_FEATURES = ("width", "distance", "length", "lane_gap", "back", "ball_press", "receiver_press",
-                    "after", "travel", "aim_error")
+                    "receiver_time", "after", "travel", "aim_error")
 APPLY_STEP = 4      # physics steps (of 8 per frame) before a frame's commands act
 OBSTACLE_LEAD = 0.5  # s, the motion controller's default obstacle_lead (--ctrl obstacle_lead=...)
 
@@ -97,6 +99,7 @@ def play(selector: str, seconds: float, seed: int, team_kw: dict, opponent: str 
     roles_log: list = []
     actions: dict = {}
     decisions: list = []   # the chosen action of every planning frame (match_stats.Decision)
+    receiver_time: dict = {}   # decision t -> the chosen pass's receiver time (s)
     roles_now = "-" * ROBOTS_PER_TEAM
     t_wall = time.monotonic()
     for k in range(n_frames):
@@ -120,6 +123,7 @@ def play(selector: str, seconds: float, seed: int, team_kw: dict, opponent: str 
                 actions[kind] = actions.get(kind, 0) + 1
                 decisions.append(match_stats.Decision(t, c.attacker, c.action, c.receiver,
                                                       c.pr_shoot if c.pr_pass is None else c.pr_pass))
+                receiver_time[t] = c.receiver_time
             pending = {}
             keys = list(world.robots)   # every robot's position and velocity, read once a frame
             xy = np.array([world.robot_pose(*key)[:2] for key in keys])
@@ -166,6 +170,7 @@ def play(selector: str, seconds: float, seed: int, team_kw: dict, opponent: str 
         k = int(round(d.t / DT))
         ball, opp_k = ball_log[k], robots_log[theirs][k]
         f = dict.fromkeys(OUTCOME_FEATURES, math.nan)
+        f["lane_gaps"] = []
         if d.action == "shoot":
             aim = shoot_direction(ball, goal, opp_k, robot_radius=prob.opponent_radius)
             f["width"], f["distance"] = shot_features(ball, goal, aim)
@@ -173,7 +178,7 @@ def play(selector: str, seconds: float, seed: int, team_kw: dict, opponent: str 
             recv = robots_log[ours][k, d.receiver]
             gaps = lane_gaps(ball, recv, opp_k, prob.opponent_radius)
             f.update(length=float(np.hypot(*(recv - ball))), lane_gap=min(gaps, default=math.inf),
-                     back=pass_back(ball, recv, goal),
+                     lane_gaps=gaps, receiver_time=receiver_time.get(d.t, math.nan), back=pass_back(ball, recv, goal),
                      ball_press=float(np.min(np.hypot(*(opp_k - ball).T))),
                      receiver_press=float(np.min(np.hypot(*(opp_k - recv).T))))
         f["after"], f["travel"], heading = match_stats.flight(t_log, ball_log, robots_log, ts, i, cuts=placed)
@@ -241,14 +246,15 @@ def print_outcomes(results, sels) -> None:
 
 def write_outcomes_csv(path, results) -> None:
     """One row per carried-out action of every match (see --outcomes), with its features
-    (OUTCOME_FEATURES; nan where they do not apply)."""
+    (OUTCOME_FEATURES; nan where they do not apply) and, last, a pass's lane gaps."""
     with open(path, "w", newline="") as f:
         w = csv.writer(f)
-        w.writerow(["selector", "seed", "action", "pr", "result", *OUTCOME_FEATURES])
+        w.writerow(["selector", "seed", "action", "pr", "result", *OUTCOME_FEATURES, "lane_gaps"])
         for r in results:
             for action, p, res, feat in r["outcomes"]:
                 w.writerow([r["selector"], r["seed"], action, f"{p:.4f}", res,
-                            *(f"{feat[k]:.6g}" for k in OUTCOME_FEATURES)])
+                            *(f"{feat[k]:.6g}" for k in OUTCOME_FEATURES),
+                            " ".join(f"{g:.6g}" for g in feat["lane_gaps"])])
     progress(f"wrote {path}")
 
 

@@ -16,23 +16,29 @@ parameters on a grid that maximise it. Only the shape parameters change which
 action the team selects: shoot_max multiplies every Value alike (Value_shoot and
 Value_pass each hold one Pr_shoot), so it only makes the numbers calibrated.
 
-For passes, whose heuristic also holds the receiver's time (not recorded after the
-match), `fit_logistic` fits p = 1 / (1 + exp(-(b0 + b . x))) to the outcomes of any
-features x (`bench/pass_outcomes.py`): it measures which of them tell a pass that
-arrives from one that does not.
+`fit_pr_pass` does the same for `team_play.pr_pass` (through `pr_pass_from`) on passes
+with their length, lane gaps, receiver time and `pass_back`, as `--outcomes-csv` records
+them, and the outcome 'received'. Here the scale pass_max does change decisions: a pass's
+value holds Pr_pass times a Pr_shoot, a shot's a Pr_shoot alone.
+
+`fit_logistic` fits p = 1 / (1 + exp(-(b0 + b . x))) to the outcomes of any features x
+(`bench/pass_outcomes.py`): it measures which of them tell a pass that arrives from one
+that does not, whatever pr_pass's form.
 """
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import warnings
 from dataclasses import dataclass
 from typing import Mapping, Sequence
 
 import numpy as np
 
-from cmsoccer_control.team_play import ProbabilityParams, pr_shoot_from
+from cmsoccer_control.team_play import ProbabilityParams, pr_pass_from, pr_shoot_from
 
-__all__ = ["EPS", "DEFAULT_GRID", "ShootFit", "log_likelihood", "fit_pr_shoot", "logistic", "fit_logistic"]
+__all__ = ["EPS", "DEFAULT_GRID", "PASS_GRID", "Fit", "ShootFit", "log_likelihood", "fit_pr_shoot", "fit_pr_pass",
+           "logistic", "fit_logistic"]
 
 EPS = 1e-6
 
@@ -44,17 +50,31 @@ DEFAULT_GRID: Mapping[str, Sequence[float]] = {
     "shoot_blocked": (0.0, 0.05, 0.1, 0.2, 0.3, 0.5, 0.7, 1.0),
     "shoot_max": tuple(np.geomspace(0.02, 1.0, 36)),
 }
+# pr_pass's parameters (pass_max is searched for every combination of the others).
+PASS_GRID: Mapping[str, Sequence[float]] = {
+    "pass_block": (0.0, 0.5, 0.95),
+    "pass_lane_width": (0.05, 0.15, 0.4),
+    "pass_dist_free": (0.0, 0.25, 0.5, 1.0),
+    "pass_dist_scale": tuple(np.geomspace(0.1, 5.0, 10)),
+    "pass_time_scale": tuple(np.geomspace(0.3, 10.0, 8)),
+    "pass_back_scale": (0.0, 0.1, 0.3, 1.0, 3.0),
+    "pass_max": tuple(np.geomspace(0.02, 1.0, 36)),
+}
 
 
 @dataclass(frozen=True)
-class ShootFit:
-    """The best parameters found, their log-likelihood, and the defaults' for comparison."""
+class Fit:
+    """The best parameters found, their log-likelihood, the defaults' for comparison, and the
+    number of outcomes fitted and of successes among them (shots scored, passes received)."""
 
     params: ProbabilityParams
     log_l: float
     log_l_base: float
     n: int
-    scored: int
+    successes: int
+
+
+ShootFit = Fit   # the name of the first version, kept for callers
 
 
 def log_likelihood(p, y) -> float:
@@ -64,8 +84,28 @@ def log_likelihood(p, y) -> float:
     return float(np.sum(y * np.log(p) + (1.0 - y) * np.log1p(-p)))
 
 
+def _grid_fit(shape, y, base: ProbabilityParams, grid: Mapping[str, Sequence[float]], names: Sequence[str],
+              scale: str) -> ProbabilityParams:
+    """The grid point with the largest log-likelihood of y for p = scale * shape(params), where
+    shape(params) is the formula with `scale` set to 1 and the `names` as given: every
+    combination of the names' values, and for each all the values of `scale` at once."""
+    def values(name):
+        return tuple(grid.get(name, (getattr(base, name),)))
+
+    maxes = np.asarray(values(scale), float)[:, None]
+    best, best_l = base, -np.inf
+    for combo in itertools.product(*(values(n) for n in names)):
+        trial = dataclasses.replace(base, **dict(zip(names, map(float, combo))), **{scale: 1.0})
+        p = np.clip(maxes * shape(trial)[None, :], EPS, 1.0 - EPS)
+        ll = (y * np.log(p) + (1.0 - y) * np.log1p(-p)).sum(axis=1)
+        k = int(np.argmax(ll))
+        if ll[k] > best_l:
+            best_l, best = float(ll[k]), dataclasses.replace(trial, **{scale: float(maxes[k, 0])})
+    return best
+
+
 def fit_pr_shoot(width, distance, scored, base: ProbabilityParams = ProbabilityParams(),
-                 grid: Mapping[str, Sequence[float]] = DEFAULT_GRID) -> ShootFit:
+                 grid: Mapping[str, Sequence[float]] = DEFAULT_GRID) -> Fit:
     """The grid point of (shoot_width_ref, shoot_dist_free, shoot_dist_scale, shoot_blocked,
     shoot_max) with the largest log-likelihood of the outcomes `scored` (bools) of shots with
     features `width` (rad) and `distance` (m). The pass parameters stay those of `base`.
@@ -80,29 +120,36 @@ def fit_pr_shoot(width, distance, scored, base: ProbabilityParams = ProbabilityP
     w, d, y = w[ok], d[ok], y[ok].astype(float)
     if len(w) == 0:
         raise ValueError("no shots to fit (none with finite features)")
+    best = _grid_fit(lambda prm: pr_shoot_from(w, d, prm), y, base, grid,
+                     ("shoot_width_ref", "shoot_dist_free", "shoot_dist_scale", "shoot_blocked"), "shoot_max")
+    return Fit(params=best, log_l=log_likelihood(pr_shoot_from(w, d, best), y),
+               log_l_base=log_likelihood(pr_shoot_from(w, d, base), y), n=int(len(y)), successes=int(y.sum()))
 
-    def values(name):
-        return tuple(grid.get(name, (getattr(base, name),)))
 
-    maxes = np.asarray(values("shoot_max"), float)[:, None]
-    best, best_l = base, -np.inf
-    for wr in values("shoot_width_ref"):
-        for df in values("shoot_dist_free"):
-            for ds in values("shoot_dist_scale"):
-                for b in values("shoot_blocked"):
-                    shape = pr_shoot_from(w, d, dataclasses.replace(base, shoot_width_ref=wr, shoot_dist_free=df,
-                                                                     shoot_dist_scale=ds, shoot_blocked=b,
-                                                                     shoot_max=1.0))
-                    p = np.clip(maxes * shape[None, :], EPS, 1.0 - EPS)
-                    ll = (y * np.log(p) + (1.0 - y) * np.log1p(-p)).sum(axis=1)
-                    k = int(np.argmax(ll))
-                    if ll[k] > best_l:
-                        best_l = float(ll[k])
-                        best = dataclasses.replace(base, shoot_width_ref=float(wr), shoot_dist_free=float(df),
-                                                   shoot_dist_scale=float(ds), shoot_blocked=float(b),
-                                                   shoot_max=float(maxes[k, 0]))
-    return ShootFit(params=best, log_l=best_l, log_l_base=log_likelihood(pr_shoot_from(w, d, base), y),
-                    n=int(len(y)), scored=int(y.sum()))
+def fit_pr_pass(length, gaps, receiver_time, back, received, base: ProbabilityParams = ProbabilityParams(),
+                grid: Mapping[str, Sequence[float]] = PASS_GRID) -> Fit:
+    """The grid point of pr_pass's parameters (PASS_GRID's keys) with the largest log-likelihood
+    of the outcomes `received` (bools) of passes with features as `team_play.pr_pass_from` takes
+    them: length (n,), gaps (n, m) padded with inf, receiver_time (n,), back (n,). Passes whose
+    receiver time is not finite (not recorded) are left out. The shot parameters stay those of
+    `base`; a parameter missing from `grid` keeps its `base` value. Raises ValueError on no
+    passes or on features of different lengths."""
+    L = np.asarray(length, float)
+    g = np.asarray(gaps, float).reshape(len(L), -1) if len(L) else np.zeros((0, 0))
+    t = np.asarray(receiver_time, float)
+    b = np.asarray(back, float)
+    y = np.asarray(received, bool)
+    if not (L.shape == t.shape == b.shape == y.shape == g.shape[:1]) or L.ndim != 1:
+        raise ValueError(f"the pass features and received must be of one length, got {L.shape}, {g.shape}, "
+                         f"{t.shape}, {b.shape}, {y.shape}")
+    ok = np.isfinite(t) & np.isfinite(L)
+    L, g, t, b, y = L[ok], g[ok], t[ok], b[ok], y[ok].astype(float)
+    if len(L) == 0:
+        raise ValueError("no passes to fit (none with a recorded receiver time)")
+    best = _grid_fit(lambda prm: pr_pass_from(L, g, t, b, prm), y, base, grid,
+                     tuple(k for k in PASS_GRID if k != "pass_max"), "pass_max")
+    return Fit(params=best, log_l=log_likelihood(pr_pass_from(L, g, t, b, best), y),
+               log_l_base=log_likelihood(pr_pass_from(L, g, t, b, base), y), n=int(len(y)), successes=int(y.sum()))
 
 
 def logistic(X, coef) -> np.ndarray:

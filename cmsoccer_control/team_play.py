@@ -411,16 +411,34 @@ def pr_pass(ball, receiver, opponents, receiver_time: float,
     t = float(receiver_time)
     if not math.isfinite(t):
         return 0.0
-    length = math.dist(_xy(ball), _xy(receiver))
-    p_clear = 1.0
-    for gap in lane_gaps(ball, receiver, opponents, params.opponent_radius):
-        p_clear *= 1.0 - params.pass_block * math.exp(-(gap / params.pass_lane_width) ** 2)
-    p_len = math.exp(-max(0.0, length - params.pass_dist_free) / params.pass_dist_scale)
-    p_recv = math.exp(-max(0.0, t) / params.pass_time_scale)
-    p_back = 1.0
-    if goal is not None and params.pass_back_scale > 0.0:
-        p_back = math.exp(-max(0.0, pass_back(ball, receiver, goal)) / params.pass_back_scale)
-    return min(1.0, max(0.0, params.pass_max * p_clear * p_len * p_recv * p_back))
+    back = pass_back(ball, receiver, goal) if goal is not None else -math.inf
+    return pr_pass_from(math.dist(_xy(ball), _xy(receiver)), lane_gaps(ball, receiver, opponents,
+                                                                        params.opponent_radius), t, back, params)
+
+
+def pr_pass_from(length, gaps, receiver_time, back, params: ProbabilityParams = ProbabilityParams()):
+    """`pr_pass`'s formula from its features: the pass length L (m), the lane gaps gap_i (m) of the
+    opponents between ball and receiver, the receiver's time (s) and `pass_back` (m; -inf for no
+    goal). Scalars give a float; for n passes give L, time and back as (n,) arrays and gaps as
+    (n, m), padded with inf (an inf gap, no opponent, leaves p_clear alone). A time that is not
+    finite gives 0. Split out of `pr_pass` so that its parameters can be fitted to pass outcomes
+    (`pr_fit.fit_pr_pass`) without recomputing the geometry for every trial.
+    """
+    length = np.asarray(length, float)
+    t = np.asarray(receiver_time, float)
+    back = np.asarray(back, float)
+    g = np.asarray(gaps, float)
+    g = g.reshape(*length.shape, -1) if g.size else np.full((*length.shape, 1), np.inf)   # no gaps: none in a lane
+    with np.errstate(invalid="ignore"):
+        block = params.pass_block * np.exp(-(g / params.pass_lane_width) ** 2)
+    p_clear = np.prod(1.0 - np.where(np.isfinite(g), block, 0.0), axis=-1)
+    p_len = np.exp(-np.maximum(0.0, length - params.pass_dist_free) / params.pass_dist_scale)
+    p_recv = np.exp(-np.maximum(0.0, np.where(np.isfinite(t), t, 0.0)) / params.pass_time_scale)
+    p_back = (np.exp(-np.maximum(0.0, np.where(np.isfinite(back), back, 0.0)) / params.pass_back_scale)
+              if params.pass_back_scale > 0.0 else np.ones_like(back))
+    p = np.clip(params.pass_max * p_clear * p_len * p_recv * p_back, 0.0, 1.0)
+    p = np.where(np.isfinite(t), p, 0.0)
+    return float(p) if p.ndim == 0 else p
 
 
 def lane_gaps(ball, receiver, opponents, opponent_radius: float) -> list[float]:
@@ -465,6 +483,8 @@ class Candidate:
     t_hat: T_hat(f_shoot) or T_hat(f_pass), seconds: the attacker's time to
         reach the ball with the push direction of its behaviour.
     theta_star: that push direction (rad, field frame); nan if unknown.
+    receiver_time: for a pass, the receiver's time (s) to be at the arrival point ready to
+        shoot, as Pr_pass took it; nan for a shot or if unknown.
     """
 
     attacker: int
@@ -474,6 +494,7 @@ class Candidate:
     pr_shoot: float
     t_hat: float
     theta_star: float = math.nan
+    receiver_time: float = math.nan
 
     def __post_init__(self) -> None:
         if self.action == "shoot":
@@ -588,7 +609,8 @@ def enumerate_candidates(attackers: Mapping[int, Sequence[float]], ball, goal: G
             t_recv = timed(b, q, shot_from[b].theta_star)
             out.append(Candidate(attacker=a, action="pass", receiver=b,
                                  pr_pass=pr_pass(ball_xy, pos[b], opp, t_recv, params, goal),
-                                 pr_shoot=pr_from[b], t_hat=timed(a, ball_xy, th), theta_star=th))
+                                 pr_shoot=pr_from[b], t_hat=timed(a, ball_xy, th), theta_star=th,
+                                 receiver_time=t_recv))
     return out
 
 

@@ -1,13 +1,14 @@
-"""Tests of cmsoccer_control.pr_fit (pr_shoot's parameters fitted to shot outcomes) and of
-team_play.pr_shoot_from / shot_features, the formula it fits."""
+"""Tests of cmsoccer_control.pr_fit (pr_shoot's and pr_pass's parameters fitted to outcomes) and
+of team_play.pr_shoot_from / shot_features and pr_pass_from, the formulas it fits."""
 import dataclasses
 import math
 
 import numpy as np
 import pytest
 
-from cmsoccer_control.pr_fit import fit_logistic, fit_pr_shoot, log_likelihood, logistic
-from cmsoccer_control.team_play import ProbabilityParams, pr_shoot, pr_shoot_from, shoot_direction, shot_features
+from cmsoccer_control.pr_fit import fit_logistic, fit_pr_pass, fit_pr_shoot, log_likelihood, logistic
+from cmsoccer_control.team_play import (ProbabilityParams, lane_gaps, pass_back, pr_pass, pr_pass_from, pr_shoot,
+                                        pr_shoot_from, shoot_direction, shot_features)
 from cmsoccer_msgs_py.field import goal_attacked_by
 
 GOAL = goal_attacked_by("yellow")
@@ -58,7 +59,7 @@ def test_fit_is_at_least_as_likely_as_the_truth_and_the_defaults():
                                 shoot_dist_scale=0.3, shoot_blocked=0.0, shoot_max=0.6)
     w, d, y = synthetic_shots(truth, 3000)
     fit = fit_pr_shoot(w, d, y, grid=SMALL_GRID)
-    assert fit.n == 3000 and fit.scored == int(y.sum())
+    assert fit.n == 3000 and fit.successes == int(y.sum())
     assert fit.log_l >= log_likelihood(pr_shoot_from(w, d, truth), y) - 1e-9
     assert fit.log_l > fit.log_l_base
     # a steep truth, well sampled: the fit finds its distance scale and its blocked factor
@@ -113,3 +114,70 @@ def test_logistic_fit_stays_finite_on_separable_data_and_rejects_bad_input():
     assert np.allclose(fit_logistic(X[:, 0], [False, True, False, True]), fit_logistic(X, [False, True, False, True]))
     with pytest.warns(RuntimeWarning, match="not converged"):
         fit_logistic(X, [False] * 4, l2=1e-2)
+
+
+PASS_SMALL_GRID = {
+    "pass_block": (0.0, 0.95),
+    "pass_lane_width": (0.15,),
+    "pass_dist_free": (0.0, 0.5),
+    "pass_dist_scale": (0.3, 1.0, 3.0),
+    "pass_time_scale": (0.5, 3.0),
+    "pass_back_scale": (0.0, 0.3),
+    "pass_max": (0.1, 0.3, 0.6, 0.95),
+}
+
+
+def synthetic_passes(truth: ProbabilityParams, n: int, seed: int = 0):
+    rng = np.random.default_rng(seed)
+    length = rng.uniform(0.05, 2.0, n)
+    gaps = np.where(rng.random((n, 2)) < 0.4, rng.uniform(0.0, 0.4, (n, 2)), np.inf)
+    t = rng.uniform(0.0, 3.0, n)
+    back = rng.uniform(-1.0, 0.6, n)
+    return length, gaps, t, back, rng.random(n) < pr_pass_from(length, gaps, t, back, truth)
+
+
+def test_pr_pass_from_is_pr_pass_on_its_features():
+    opponents = np.array([[0.5, 0.05], [0.3, -0.1], [-1.0, 0.5]])
+    for ball, recv, t in (((0.0, 0.0), (1.0, 0.0), 0.4), ((0.2, 0.3), (-0.4, -0.2), 1.5),
+                          ((0.0, 0.0), (0.1, 0.6), 0.0), ((0.0, 0.0), (1.0, 0.1), -0.2)):
+        gaps = lane_gaps(ball, recv, opponents, 0.06)
+        length = math.dist(ball, recv)
+        assert pr_pass_from(length, gaps, t, pass_back(ball, recv, GOAL)) == pytest.approx(
+            pr_pass(ball, recv, opponents, t, goal=GOAL))
+        assert pr_pass_from(length, gaps, t, -math.inf) == pytest.approx(pr_pass(ball, recv, opponents, t))
+    assert len(lane_gaps((0.0, 0.0), (1.0, 0.0), opponents, 0.06)) == 2   # the first case has two in the lane
+    assert pr_pass_from(0.5, [], math.nan, 0.0) == 0.0
+    assert pr_pass((0.0, 0.0), (1.0, 0.0), opponents, math.inf) == 0.0
+
+
+def test_pr_pass_from_takes_arrays_padded_with_inf():
+    length = np.array([0.3, 1.2, 0.8])
+    gaps = np.array([[np.inf, np.inf], [0.05, np.inf], [0.0, 0.2]])
+    t, back = np.array([0.5, 1.0, np.nan]), np.array([-0.2, 0.1, 0.0])
+    p = pr_pass_from(length, gaps, t, back)
+    assert p.shape == (3,)
+    assert p[0] == pytest.approx(pr_pass_from(0.3, [], 0.5, -0.2))
+    assert p[1] == pytest.approx(pr_pass_from(1.2, [0.05], 1.0, 0.1))
+    assert p[2] == 0.0   # no receiver time
+
+
+def test_pass_fit_is_at_least_as_likely_as_the_truth():
+    truth = dataclasses.replace(ProbabilityParams(), pass_max=0.3, pass_dist_free=0.0, pass_dist_scale=1.0,
+                                pass_time_scale=3.0, pass_back_scale=0.0, pass_block=0.95)
+    length, gaps, t, back, y = synthetic_passes(truth, 4000)
+    fit = fit_pr_pass(length, gaps, t, back, y, grid=PASS_SMALL_GRID)
+    assert fit.n == 4000 and fit.successes == int(y.sum())
+    assert fit.log_l >= log_likelihood(pr_pass_from(length, gaps, t, back, truth), y) - 1e-9
+    assert fit.log_l > fit.log_l_base
+    assert fit.params.pass_max == 0.3 and fit.params.pass_dist_scale == 1.0
+    assert fit.params.shoot_max == ProbabilityParams().shoot_max   # the shot parameters are untouched
+
+
+def test_pass_fit_skips_unrecorded_times_and_rejects_bad_input():
+    length, gaps, t, back, y = synthetic_passes(ProbabilityParams(), 300, seed=4)
+    t[:7] = np.nan
+    assert fit_pr_pass(length, gaps, t, back, y, grid={"pass_max": (0.3, 0.6)}).n == 293
+    with pytest.raises(ValueError, match="one length"):
+        fit_pr_pass(length, gaps, t[:-1], back, y)
+    with pytest.raises(ValueError, match="no passes"):
+        fit_pr_pass([1.0], [[np.inf]], [math.nan], [0.0], [True])
