@@ -102,10 +102,13 @@ def print_flight(length_bands, feats, res) -> None:
                  "their median aim error (deg)", "aim within 20 deg", "received"], rows))
 
 
-def print_pr_pass_fit(seeds, pr, got, feats) -> None:
-    """Step 5: pr_pass's parameters fitted to the passes with a recorded receiver time."""
+def print_pr_pass_fit(seeds, pr, got, feats, png: str = "") -> None:
+    """Step 5: pr_pass's parameters fitted to the passes with a recorded receiver time; with `png`,
+    predicted against received by band and received by length, with the fit's curve."""
     have = np.isfinite(feats["receiver_time"])
     if not have.any():
+        if png:
+            raise SystemExit("--fit-png: no pass in these CSVs has a recorded receiver time")
         return
     seeds, pr, got = seeds[have], pr[have], got[have]
     x = (feats["length"][have], feats["lane_gaps"][have], feats["receiver_time"][have], feats["back"][have])
@@ -129,10 +132,38 @@ def print_pr_pass_fit(seeds, pr, got, feats) -> None:
                  for k in PASS_GRID]))
     print("\nquick_match: --prob " + " ".join(f"{k}={getattr(fit.params, k):.3g}" for k in PASS_GRID))
     p_fit = pr_pass_from(*x, fit.params)
+    cal = {name: [c for c in calibration(list(zip(p, got))) if c[2]] for name, p in (("defaults", p_base), ("fit", p_fit))}
     print()
     print(table(["pr_pass", "band", "passes", "mean predicted", "received"],
-                [[name, f"{lo:.1f}-{hi:.1f}", n, f"{m:.2f}", f"{o:.2f}"] for name, p in (("defaults", p_base), ("fit", p_fit))
-                 for lo, hi, n, m, o in calibration(list(zip(p, got))) if n]))
+                [[name, f"{lo:.1f}-{hi:.1f}", n, f"{m:.2f}", f"{o:.2f}"] for name, bands in cal.items()
+                 for lo, hi, n, m, o in bands]))
+    if not png:
+        return
+    plt = pyplot()
+    fig, axs = plt.subplots(1, 2, figsize=(10, 3.8))
+    for name, col in (("defaults", "grey"), ("fit", "goldenrod")):
+        axs[0].plot([c[3] for c in cal[name]], [c[4] for c in cal[name]], "o-", color=col, label=name)
+    axs[0].plot([0, 1], [0, 1], "k:", lw=1)
+    axs[0].set(xlabel="predicted Pr_pass (band mean)", ylabel="received", xlim=(0, 1), ylim=(0, 1))
+    axs[0].legend(fontsize=8)
+    axs[0].set_title(f"{int(have.sum())} passes, {int(got.sum())} received", fontsize=9)
+    length = x[0]
+    edges = (0.0, 0.15, 0.3, 0.45, 0.6, 0.8, 1.0, 1.5)
+    for j, (lo, hi) in enumerate(zip(edges, edges[1:])):
+        m = (length >= lo) & (length < hi)
+        if m.any():
+            axs[1].bar((lo + hi) / 2, got[m].mean(), width=0.9 * (hi - lo), color="lightsteelblue",
+                       label="received" if j == 0 else None)
+            axs[1].text((lo + hi) / 2, got[m].mean() + 0.02, str(int(m.sum())), ha="center", fontsize=7)
+    ll = np.linspace(0.0, 1.5, 60)
+    for name, prm, col in (("defaults", base, "grey"), ("fit", fit.params, "goldenrod")):
+        axs[1].plot(ll, pr_pass_from(ll, np.full((len(ll), 1), np.inf), np.zeros_like(ll), np.zeros_like(ll), prm),
+                    color=col, label=f"{name}, clear lane, receiver in place")
+    axs[1].set(xlabel="pass length (m)", ylabel="Pr_pass / received", ylim=(0, 1))
+    axs[1].legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(png, dpi=110)
+    progress(f"wrote {png}")
 
 
 def design(feats) -> np.ndarray:
@@ -143,6 +174,7 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("csv", nargs="+")
     ap.add_argument("--png", default="", help="rates by feature (e.g. docs/img/bench_pass_outcomes.png)")
+    ap.add_argument("--fit-png", default="", help="pr_pass fitted against outcomes (e.g. docs/img/bench_pr_pass_fit.png)")
     a = ap.parse_args()
     seeds, matches, pr, res, feats = read_passes(a.csv)
     got, kept = res == "received", np.isin(res, ("received", "team-mate"))
@@ -177,7 +209,7 @@ def main():
 
     if np.isfinite(feats["travel"]).any():
         print_flight(bands["length"], feats, res)
-    print_pr_pass_fit(seeds, pr, got, feats)
+    print_pr_pass_fit(seeds, pr, got, feats, a.fit_png)
 
     if a.png:
         plt = pyplot()
