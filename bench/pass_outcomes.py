@@ -115,15 +115,16 @@ def print_pr_pass_fit(seeds, pr, got, feats, png: str = "") -> None:
     base = ProbabilityParams()
     p_base = pr_pass_from(*x, base)
     print(f"\npr_pass's own parameters fitted (pr_fit.fit_pr_pass) to the {int(have.sum())} passes with a recorded "
-          f"receiver time; pr_pass_from on the recorded features is the Pr_pass played within "
-          f"{np.max(np.abs(p_base - pr)):.1g}\n")
+          f"receiver time; pr_pass_from with the defaults on the recorded features differs from the Pr_pass played "
+          f"by at most {np.max(np.abs(p_base - pr)):.1g} (0 up to rounding when played with the defaults)\n")
     odd = seeds % 2 == 1
     progress(f"fitting pr_pass on the {int(odd.sum())} passes of odd seeds ...")
     half = fit_pr_pass(*(f[odd] for f in x), got[odd], base)
     progress("fitting pr_pass on all ...")
     fit = fit_pr_pass(*x, got, base)
     print(table(["pr_pass", f"log L of the {int((~odd).sum())} passes of even seeds"],
-                [["defaults (as played)", f"{log_likelihood(p_base[~odd], got[~odd]):.1f}"],
+                [["defaults", f"{log_likelihood(p_base[~odd], got[~odd]):.1f}"],
+                 ["as played (the CSV's Pr_pass)", f"{log_likelihood(pr[~odd], got[~odd]):.1f}"],
                  ["fit on odd seeds", f"{log_likelihood(pr_pass_from(*(f[~odd] for f in x), half.params), got[~odd]):.1f}"],
                  ["constant (odd seeds' rate)", f"{log_likelihood(np.full((~odd).sum(), got[odd].mean()), got[~odd]):.1f}"]]))
     print()
