@@ -102,9 +102,10 @@ def print_flight(length_bands, feats, res) -> None:
                  "their median aim error (deg)", "aim within 20 deg", "received"], rows))
 
 
-def print_pr_pass_fit(seeds, pr, got, feats, png: str = "") -> None:
+def print_pr_pass_fit(seeds, pr, got, feats, png: str = "", other: dict | None = None) -> None:
     """Step 5: pr_pass's parameters fitted to the passes with a recorded receiver time; with `png`,
-    predicted against received by band and received by length, with the fit's curve."""
+    predicted against received by band and received by length, with the fit's curve. `other`:
+    ProbabilityParams overrides (e.g. a fit made on other matches) scored on all these passes."""
     have = np.isfinite(feats["receiver_time"])
     if not have.any():
         if png:
@@ -127,6 +128,12 @@ def print_pr_pass_fit(seeds, pr, got, feats, png: str = "") -> None:
                  ["as played (the CSV's Pr_pass)", f"{log_likelihood(pr[~odd], got[~odd]):.1f}"],
                  ["fit on odd seeds", f"{log_likelihood(pr_pass_from(*(f[~odd] for f in x), half.params), got[~odd]):.1f}"],
                  ["constant (odd seeds' rate)", f"{log_likelihood(np.full((~odd).sum(), got[odd].mean()), got[~odd]):.1f}"]]))
+    if other:
+        given = ProbabilityParams.from_dict(other)
+        print(f"\n--params {' '.join(f'{k}={v:g}' for k, v in other.items())} on all {int(have.sum())} passes: "
+              f"log L {log_likelihood(pr_pass_from(*x, given), got):.1f}, the defaults' "
+              f"{log_likelihood(p_base, got):.1f}, a constant at their own rate {got.mean():.3f} "
+              f"{log_likelihood(np.full(len(got), got.mean()), got):.1f} (a constant fitted to them)")
     print()
     print(table(["parameter", "default", "fit on odd seeds", "fit on all"],
                 [[k, f"{getattr(base, k):.3g}", f"{getattr(half.params, k):.3g}", f"{getattr(fit.params, k):.3g}"]
@@ -175,6 +182,8 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("csv", nargs="+")
     ap.add_argument("--png", default="", help="rates by feature (e.g. docs/img/bench_pass_outcomes.png)")
+    ap.add_argument("--params", nargs="*", default=[], help="pr_pass parameters k=v to score on these passes "
+                    "(e.g. the --prob line of a fit made on other matches)")
     ap.add_argument("--fit-png", default="", help="pr_pass fitted against outcomes (e.g. docs/img/bench_pr_pass_fit.png)")
     a = ap.parse_args()
     seeds, matches, pr, res, feats = read_passes(a.csv)
@@ -210,7 +219,8 @@ def main():
 
     if np.isfinite(feats["travel"]).any():
         print_flight(bands["length"], feats, res)
-    print_pr_pass_fit(seeds, pr, got, feats, a.fit_png)
+    other = {k: float(v) for k, v in (kv.split("=", 1) for kv in a.params)}
+    print_pr_pass_fit(seeds, pr, got, feats, a.fit_png, other)
 
     if a.png:
         plt = pyplot()
