@@ -108,8 +108,9 @@ def print_pr_pass_fit(seeds, pr, got, feats, png: str = "", other: dict | None =
     ProbabilityParams overrides (e.g. a fit made on other matches) scored on all these passes."""
     have = np.isfinite(feats["receiver_time"])
     if not have.any():
-        if png:
-            raise SystemExit("--fit-png: no pass in these CSVs has a recorded receiver time")
+        if png or other:
+            raise SystemExit("--fit-png/--params: no pass in these CSVs has a recorded receiver time "
+                             "(made before 0475fe7)")
         return
     seeds, pr, got = seeds[have], pr[have], got[have]
     x = (feats["length"][have], feats["lane_gaps"][have], feats["receiver_time"][have], feats["back"][have])
@@ -150,7 +151,8 @@ def print_pr_pass_fit(seeds, pr, got, feats, png: str = "", other: dict | None =
     plt = pyplot()
     fig, axs = plt.subplots(1, 2, figsize=(10, 3.8))
     for name, col in (("defaults", "grey"), ("fit", "goldenrod")):
-        axs[0].plot([c[3] for c in cal[name]], [c[4] for c in cal[name]], "o-", color=col, label=name)
+        axs[0].plot([c[3] for c in cal[name]], [c[4] for c in cal[name]], "o-", color=col,
+                    label="fit on all (in-sample)" if name == "fit" else name)
     axs[0].plot([0, 1], [0, 1], "k:", lw=1)
     axs[0].set(xlabel="predicted Pr_pass (band mean)", ylabel="received", xlim=(0, 1), ylim=(0, 1))
     axs[0].legend(fontsize=8)
@@ -219,6 +221,9 @@ def main():
 
     if np.isfinite(feats["travel"]).any():
         print_flight(bands["length"], feats, res)
+    bad = [kv for kv in a.params if "=" not in kv]
+    if bad:
+        raise SystemExit(f"--params takes k=v items (put the CSV files before it), got {bad}")
     other = {k: float(v) for k, v in (kv.split("=", 1) for kv in a.params)}
     print_pr_pass_fit(seeds, pr, got, feats, a.fit_png, other)
 

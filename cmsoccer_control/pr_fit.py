@@ -37,7 +37,7 @@ import numpy as np
 
 from cmsoccer_control.team_play import ProbabilityParams, pr_pass_from, pr_shoot_from
 
-__all__ = ["EPS", "DEFAULT_GRID", "PASS_GRID", "Fit", "ShootFit", "log_likelihood", "fit_pr_shoot", "fit_pr_pass",
+__all__ = ["EPS", "DEFAULT_GRID", "PASS_GRID", "Fit", "log_likelihood", "fit_pr_shoot", "fit_pr_pass",
            "logistic", "fit_logistic"]
 
 EPS = 1e-6
@@ -73,8 +73,6 @@ class Fit:
     n: int
     successes: int
 
-
-ShootFit = Fit   # the name of the first version, kept for callers
 
 
 def log_likelihood(p, y) -> float:

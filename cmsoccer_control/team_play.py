@@ -46,6 +46,7 @@ __all__ = [
     "pr_shoot_from",
     "shot_features",
     "pr_pass",
+    "pr_pass_from",
     "lane_gaps",
     "pass_back",
     "Candidate",
@@ -422,21 +423,21 @@ def pr_pass_from(length, gaps, receiver_time, back, params: ProbabilityParams = 
     goal). Scalars give a float; for n passes give L, time and back as (n,) arrays and gaps as
     (n, m), padded with inf (an inf gap, no opponent, leaves p_clear alone). A time that is not
     finite gives 0. Split out of `pr_pass` so that its parameters can be fitted to pass outcomes
-    (`pr_fit.fit_pr_pass`) without recomputing the geometry for every trial.
+    (`pr_fit.fit_pr_pass`) without recomputing the geometry for every trial. (numpy's exp may
+    differ from math.exp in the last bits, so Pr_pass before 0475fe7 can differ by rounding.)
     """
     length = np.asarray(length, float)
     t = np.asarray(receiver_time, float)
     back = np.asarray(back, float)
     g = np.asarray(gaps, float)
     g = g.reshape(*length.shape, -1) if g.size else np.full((*length.shape, 1), np.inf)   # no gaps: none in a lane
-    with np.errstate(invalid="ignore"):
-        block = params.pass_block * np.exp(-(g / params.pass_lane_width) ** 2)
-    p_clear = np.prod(1.0 - np.where(np.isfinite(g), block, 0.0), axis=-1)
-    p_len = np.exp(-np.maximum(0.0, length - params.pass_dist_free) / params.pass_dist_scale)
-    p_recv = np.exp(-np.maximum(0.0, np.where(np.isfinite(t), t, 0.0)) / params.pass_time_scale)
-    p_back = (np.exp(-np.maximum(0.0, np.where(np.isfinite(back), back, 0.0)) / params.pass_back_scale)
-              if params.pass_back_scale > 0.0 else np.ones_like(back))
-    p = np.clip(params.pass_max * p_clear * p_len * p_recv * p_back, 0.0, 1.0)
+    block = params.pass_block * np.exp(-(g / params.pass_lane_width) ** 2)   # 0 for an inf gap
+    p_clear = np.prod(1.0 - block, axis=-1)
+    # fmax/fmin treat NaN as Python's max/min do in `pr_pass`'s terms: max(0, nan) is 0
+    p_len = np.exp(-np.fmax(0.0, length - params.pass_dist_free) / params.pass_dist_scale)
+    p_recv = np.exp(-np.fmax(0.0, t) / params.pass_time_scale)
+    p_back = np.exp(-np.fmax(0.0, back) / params.pass_back_scale) if params.pass_back_scale > 0.0 else 1.0
+    p = np.fmin(1.0, np.fmax(0.0, params.pass_max * p_clear * p_len * p_recv * p_back))
     p = np.where(np.isfinite(t), p, 0.0)
     return float(p) if p.ndim == 0 else p
 

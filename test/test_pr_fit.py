@@ -181,3 +181,12 @@ def test_pass_fit_skips_unrecorded_times_and_rejects_bad_input():
         fit_pr_pass(length, gaps, t[:-1], back, y)
     with pytest.raises(ValueError, match="no passes"):
         fit_pr_pass([1.0], [[np.inf]], [math.nan], [0.0], [True])
+
+
+def test_pr_pass_from_reads_nan_terms_as_python_max_does():
+    clear = pr_pass_from(0.4, [], 1.0, 0.0)
+    assert pr_pass_from(0.4, [], 1.0, math.nan) == pytest.approx(clear)     # max(0, nan) is 0: no back penalty
+    assert pr_pass_from(0.4, [], 1.0, -math.inf) == pytest.approx(clear)    # no goal
+    assert pr_pass_from(0.4, [], 1.0, math.inf) == 0.0                      # infinitely far back
+    assert pr_pass_from(math.nan, [], 1.0, 0.0) == pytest.approx(pr_pass_from(0.0, [], 1.0, 0.0))
+    assert pr_pass_from(0.4, [math.nan], 1.0, 0.0) == 0.0                   # an unknown gap: nothing promised
