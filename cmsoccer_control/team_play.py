@@ -597,6 +597,14 @@ def enumerate_candidates(attackers: Mapping[int, Sequence[float]], ball, goal: G
     shot_from = {a: shoot_direction(pos[a], goal, opp, robot_radius=r_opp) for a in ids}
     pr_from = {a: _pr_shoot_from_aim(shot_from[a], pos[a], goal, params) for a in ids}
 
+    # a pass to b has the same direction, receiver time and Pr_pass whoever passes it
+    pass_to = {}
+    for b in ids:
+        q = _lead_point(pos[b], lead, None, goal)  # where the pass is aimed
+        t_recv = timed(b, q, shot_from[b].theta_star)
+        pass_to[b] = (pass_direction(ball_xy, pos[b], lead=lead, goal=goal), t_recv,
+                      pr_pass(ball_xy, pos[b], opp, t_recv, params, goal))
+
     out: list[Candidate] = []
     for a in ids:
         th = shot_from_ball.theta_star
@@ -605,13 +613,9 @@ def enumerate_candidates(attackers: Mapping[int, Sequence[float]], ball, goal: G
         for b in ids:
             if b == a:
                 continue
-            th = pass_direction(ball_xy, pos[b], lead=lead, goal=goal)
-            q = _lead_point(pos[b], lead, None, goal)  # where the pass is aimed
-            t_recv = timed(b, q, shot_from[b].theta_star)
-            out.append(Candidate(attacker=a, action="pass", receiver=b,
-                                 pr_pass=pr_pass(ball_xy, pos[b], opp, t_recv, params, goal),
-                                 pr_shoot=pr_from[b], t_hat=timed(a, ball_xy, th), theta_star=th,
-                                 receiver_time=t_recv))
+            th, t_recv, p_pass = pass_to[b]
+            out.append(Candidate(attacker=a, action="pass", receiver=b, pr_pass=p_pass, pr_shoot=pr_from[b],
+                                 t_hat=timed(a, ball_xy, th), theta_star=th, receiver_time=t_recv))
     return out
 
 
