@@ -75,11 +75,13 @@ class Fit:
 
 
 
-def log_likelihood(p, y) -> float:
-    """sum y log p + (1 - y) log (1 - p), with p clipped to [EPS, 1 - EPS]."""
+def log_likelihood(p, y):
+    """sum y log p + (1 - y) log (1 - p) over the last axis, with p clipped to [EPS, 1 - EPS]:
+    a float for 1-D p, one value per row for p (k, n) against y (n,)."""
     p = np.clip(np.asarray(p, float), EPS, 1.0 - EPS)
     y = np.asarray(y, float)
-    return float(np.sum(y * np.log(p) + (1.0 - y) * np.log1p(-p)))
+    ll = np.sum(y * np.log(p) + (1.0 - y) * np.log1p(-p), axis=-1)
+    return float(ll) if np.ndim(ll) == 0 else ll
 
 
 def _grid_fit(shape, y, base: ProbabilityParams, grid: Mapping[str, Sequence[float]], names: Sequence[str],
@@ -94,8 +96,7 @@ def _grid_fit(shape, y, base: ProbabilityParams, grid: Mapping[str, Sequence[flo
     best, best_l = base, -np.inf
     for combo in itertools.product(*(values(n) for n in names)):
         trial = dataclasses.replace(base, **dict(zip(names, map(float, combo))), **{scale: 1.0})
-        p = np.clip(maxes * shape(trial)[None, :], EPS, 1.0 - EPS)
-        ll = (y * np.log(p) + (1.0 - y) * np.log1p(-p)).sum(axis=1)
+        ll = log_likelihood(maxes * shape(trial)[None, :], y)
         k = int(np.argmax(ll))
         if ll[k] > best_l:
             best_l, best = float(ll[k]), dataclasses.replace(trial, **{scale: float(maxes[k, 0])})

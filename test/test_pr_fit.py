@@ -190,3 +190,10 @@ def test_pr_pass_from_reads_nan_terms_as_python_max_does():
     assert pr_pass_from(0.4, [], 1.0, math.inf) == 0.0                      # infinitely far back
     assert pr_pass_from(math.nan, [], 1.0, 0.0) == pytest.approx(pr_pass_from(0.0, [], 1.0, 0.0))
     assert pr_pass_from(0.4, [math.nan], 1.0, 0.0) == 0.0                   # an unknown gap: nothing promised
+
+
+def test_log_likelihood_sums_each_row_of_a_2d_p():
+    p = np.array([[0.5, 0.5], [0.9, 0.2]])
+    ll = log_likelihood(p, [1, 0])
+    assert ll.shape == (2,)
+    assert ll[1] == pytest.approx(log_likelihood([0.9, 0.2], [1, 0]))
