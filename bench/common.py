@@ -43,3 +43,15 @@ def parse_value(text: str):
         except ValueError:
             pass
     return text
+
+
+def calibration_panel(ax, cal, predicted: str, observed: str, title: str, fit_label: str = "fit") -> None:
+    """Predicted against observed on `ax` for cal = {'defaults': bands, 'fit': bands}, bands as
+    match_stats.calibration's non-empty rows (lo, hi, n, mean predicted, observed), with the diagonal."""
+    for name, col in (("defaults", "grey"), ("fit", "goldenrod")):
+        ax.plot([c[3] for c in cal[name]], [c[4] for c in cal[name]], "o-", color=col,
+                label=fit_label if name == "fit" else name)
+    ax.plot([0, 1], [0, 1], "k:", lw=1)
+    ax.set(xlabel=f"predicted {predicted} (band mean)", ylabel=observed, xlim=(0, 1), ylim=(0, 1))
+    ax.legend(fontsize=8)
+    ax.set_title(title, fontsize=9)

@@ -20,7 +20,7 @@ import time
 
 import numpy as np
 
-from common import progress, pyplot, table  # noqa: I001
+from common import calibration_panel, progress, pyplot, table  # noqa: I001
 
 from cmsoccer_control.pr_fit import fit_pr_shoot, log_likelihood
 from cmsoccer_control.team_play import ProbabilityParams, pr_shoot_from
@@ -94,15 +94,7 @@ def main():
     if a.png:
         plt = pyplot()
         fig, axs = plt.subplots(1, 2, figsize=(10, 3.8))
-        for name, col in (("defaults", "grey"), ("fit", "goldenrod")):
-            axs[0].plot([c[3] for c in cal[name]], [c[4] for c in cal[name]], "o-", color=col, label=name)
-        axs[0].plot([0, 1], [0, 1], "k:", lw=1)
-        axs[0].set_xlabel("predicted Pr_shoot (band mean)")
-        axs[0].set_ylabel("scored within 5 s")
-        axs[0].set_xlim(0, 1)
-        axs[0].set_ylim(0, 1)
-        axs[0].legend(fontsize=8)
-        axs[0].set_title(f"{len(y)} shots, {int(y.sum())} scored", fontsize=9)
+        calibration_panel(axs[0], cal, "Pr_shoot", "scored within 5 s", f"{len(y)} shots, {int(y.sum())} scored")
         for j, (lo, hi, m) in enumerate(d_bins):
             axs[1].bar((lo + hi) / 2, y[m].mean(), width=0.4, color="lightsteelblue",
                        label="scored" if j == 0 else None)

@@ -27,7 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
-from common import progress, pyplot, table  # noqa: I001
+from common import calibration_panel, progress, pyplot, table  # noqa: I001
 
 from cmsoccer_control.pr_fit import PASS_GRID, fit_logistic, fit_pr_pass, log_likelihood, logistic
 from cmsoccer_control.team_play import ProbabilityParams, pr_pass_from
@@ -150,13 +150,8 @@ def print_pr_pass_fit(seeds, pr, got, feats, png: str = "", other: dict | None =
         return
     plt = pyplot()
     fig, axs = plt.subplots(1, 2, figsize=(10, 3.8))
-    for name, col in (("defaults", "grey"), ("fit", "goldenrod")):
-        axs[0].plot([c[3] for c in cal[name]], [c[4] for c in cal[name]], "o-", color=col,
-                    label="fit on all (in-sample)" if name == "fit" else name)
-    axs[0].plot([0, 1], [0, 1], "k:", lw=1)
-    axs[0].set(xlabel="predicted Pr_pass (band mean)", ylabel="received", xlim=(0, 1), ylim=(0, 1))
-    axs[0].legend(fontsize=8)
-    axs[0].set_title(f"{int(have.sum())} passes, {int(got.sum())} received", fontsize=9)
+    calibration_panel(axs[0], cal, "Pr_pass", "received", f"{int(have.sum())} passes, {int(got.sum())} received",
+                      fit_label="fit on all (in-sample)")
     length = x[0]
     edges = (0.0, 0.15, 0.3, 0.45, 0.6, 0.8, 1.0, 1.5)
     for j, (lo, hi) in enumerate(zip(edges, edges[1:])):
