@@ -61,6 +61,7 @@ class TeamParams:
     area_depth: float = 0.25
     area_half_width: float = 0.45
     goalie_predict: bool = True
+    shoot_at_meeting: bool = False
 
     def __post_init__(self) -> None:
         if self.selector not in SELECTORS:
@@ -170,8 +171,17 @@ def plan_frame(poses: Mapping[int, Sequence[float]], path: np.ndarray, opponents
             return res.t_star if res.found else max(res.t_hat, params.horizon)
         return time_estimate(pose, (point[0], point[1], theta), weights)
 
+    meeting = None
+    if params.shoot_at_meeting and attackers:
+        th0 = shoot_direction(ball, goal, opponents, robot_radius=prob.opponent_radius).theta_star
+        f0 = np.column_stack([path, np.full(len(path), th0)])
+        meeting = {}
+        for i, q in attackers.items():
+            res = intercept(q, f0, weights, DT, params.horizon)
+            if res.found:
+                meeting[i] = res.target[:2]
     cands = enumerate_candidates(attackers, ball, goal, opponents, t_hat, prob,
-                                 lead=params.pass_lead) if attackers else []
+                                 lead=params.pass_lead, meeting=meeting) if attackers else []
     chosen = select(cands, attackers, params.selector, paper)
     active = receiver = None
     targets: dict = {}

@@ -558,7 +558,8 @@ TimeFn = Callable[[int, tuple, float], float]
 
 def enumerate_candidates(attackers: Mapping[int, Sequence[float]], ball, goal: Goal, opponents,
                          t_hat_fn: TimeFn, params: ProbabilityParams = ProbabilityParams(), *,
-                         lead: float = 0.05, min_time: float = 1.0 / 30.0) -> list[Candidate]:
+                         lead: float = 0.05, min_time: float = 1.0 / 30.0,
+                         meeting: Optional[Mapping[int, Sequence[float]]] = None) -> list[Candidate]:
     """All n^2 choices of paper 4.2 for n attackers, with their estimates.
 
     Order: attackers by ascending id; for each, its shot then its passes to
@@ -581,6 +582,10 @@ def enumerate_candidates(attackers: Mapping[int, Sequence[float]], ball, goal: G
     poses). Finite times are floored at `min_time` (default one vision frame)
     so a robot already in place keeps a finite, positive T_hat; non-finite
     times are kept and give value 0. Team-mates are not treated as blockers.
+
+    `meeting` (optional, beyond the paper) maps an attacker id to the point (x, y) where it
+    will meet the moving ball (f(t*)); that attacker's shot is then aimed and its Pr_shoot
+    taken from there instead of from the ball's present position.
     """
     ball_xy = _xy(ball)
     opp = _opponent_array(opponents)
@@ -607,9 +612,13 @@ def enumerate_candidates(attackers: Mapping[int, Sequence[float]], ball, goal: G
 
     out: list[Candidate] = []
     for a in ids:
-        th = shot_from_ball.theta_star
+        th, pr = shot_from_ball.theta_star, pr_ball
+        if meeting is not None and a in meeting:
+            meet = _xy(meeting[a])
+            aim = shoot_direction(meet, goal, opp, robot_radius=r_opp)
+            th, pr = aim.theta_star, _pr_shoot_from_aim(aim, meet, goal, params)
         out.append(Candidate(attacker=a, action="shoot", receiver=None, pr_pass=None,
-                             pr_shoot=pr_ball, t_hat=timed(a, ball_xy, th), theta_star=th))
+                             pr_shoot=pr, t_hat=timed(a, ball_xy, th), theta_star=th))
         for b in ids:
             if b == a:
                 continue

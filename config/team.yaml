@@ -29,6 +29,8 @@
     area_half_width: 0.45
     # the goalie goes where the predicted ball path crosses its line
     goalie_predict: true
+    # aim and value each attacker's shot from where it meets the moving ball, not from the ball now (beyond the paper)
+    shoot_at_meeting: false
     # a trajectory target is sent as the fewest poses that linear interpolation reproduces within this, m and rad (0 = one pose per frame) [0.0, 0.05]
     target_tolerance: 0.001
     # Pr_shoot with a wide-open goal close by [0.0, 1.0]

@@ -23,6 +23,22 @@ def plan(path, params=team_plan.TeamParams(), opponents=np.zeros((0, 2)), poses=
                                 sel or HysteresisSelector())
 
 
+def test_shoot_at_meeting_values_each_shot_where_the_ball_is_met():
+    """A ball rolling towards their goal: with shoot_at_meeting each attacker's shot is valued where
+    its intercept meets the ball, so the shots differ; without it they all take the ball's Pr_shoot."""
+    path = np.array([(0.0 + 0.6 * k / 30, 0.2 * k / 30) for k in range(61)])
+    opps = np.array([[0.9, 0.1]])
+    plain = plan(path, opponents=opps)
+    meet = plan(path, team_plan.TeamParams(shoot_at_meeting=True), opponents=opps)
+    assert len({c.pr_shoot for c in plain.candidates if c.action == "shoot"}) == 1
+    shots = {c.attacker: c for c in meet.candidates if c.action == "shoot"}
+    assert len({round(c.pr_shoot, 6) for c in shots.values()}) > 1
+    assert [c for c in meet.candidates if c.action == "pass"] == [c for c in plain.candidates if c.action == "pass"]
+    active = meet.candidates[meet.chosen].attacker
+    assert isinstance(meet.targets[active], np.ndarray)
+    assert meet.targets[active][0, 2] == pytest.approx(meet.candidates[meet.chosen].theta_star)
+
+
 def test_every_robot_gets_one_target_and_the_active_one_the_ball_path():
     p = plan(still_path(0.0, 0.0), team_plan.TeamParams(pressers=0))
     assert set(p.targets) == set(POSES) and set(p.roles) == set(POSES)

@@ -326,6 +326,25 @@ def test_enumerate_candidates_n_squared(n):
     assert index is not None and value > 0.0
 
 
+def test_enumerate_shot_from_meeting_point():
+    """With `meeting`, an attacker's shot is aimed and valued from where it meets the ball."""
+    attackers = {1: (-0.5, 0.0, 0.0), 2: (0.3, -0.4, 0.0)}
+    ball, opps = (0.0, 0.0), [(1.0, 0.15)]
+    meet = {2: (0.9, -0.35)}  # attacker 1 has no meeting point: the ball's own shot
+    t_hat, _ = fake_t_hat(attackers)
+    cands = enumerate_candidates(attackers, ball, YELLOW_GOAL, opps, t_hat, ProbabilityParams(), meeting=meet)
+    plain = enumerate_candidates(attackers, ball, YELLOW_GOAL, opps, t_hat, ProbabilityParams())
+    shot = {c.attacker: c for c in cands if c.action == "shoot"}
+    assert shot[1] == next(c for c in plain if c.action == "shoot" and c.attacker == 1)
+    aim = shoot_direction(meet[2], YELLOW_GOAL, opps)
+    assert shot[2].theta_star == pytest.approx(aim.theta_star)
+    assert shot[2].pr_shoot == pytest.approx(pr_shoot(meet[2], YELLOW_GOAL, opps))
+    assert shot[2].pr_shoot > shot[1].pr_shoot  # nearer the goal, out of the opponent's shadow
+    # the time is still to the (moving) ball, and the passes do not change
+    assert shot[2].t_hat == pytest.approx(0.5 + math.hypot(0.3, 0.4))
+    assert [c for c in cands if c.action == "pass"] == [c for c in plain if c.action == "pass"]
+
+
 def test_enumerate_min_time_floor():
     attackers = {1: (0.2, 0.0, 0.0), 2: (0.5, 0.3, 0.0)}
     cands = enumerate_candidates(attackers, (0.2, 0.0), YELLOW_GOAL, [], lambda a, p, t: 0.0,
