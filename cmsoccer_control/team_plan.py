@@ -21,7 +21,8 @@ robots go for the ball with theta* of the shot; within `clear_radius` of our
 goal theta* points straight away from our goal; a ball in our defense area
 (`area_depth` x 2 `area_half_width`) is the goalie's, the field players wait
 outside it; `goalie_predict` puts the goalie where the ball's path crosses
-its line.
+its line; `shoot_at_meeting` aims and values each attacker's shot from where it
+will meet the ball (`meeting_points`) rather than from the ball now.
 
 A target is either a stationary (x*, y*, theta*) tuple or an (N, 3) array
 f(k DT), k = 0..N-1 (a trajectory, as `motion.control_step` takes it).
@@ -150,6 +151,34 @@ def _assign(ids, poses, slots) -> list:
     return [slots[j] for j in best]
 
 
+def meeting_points(attackers: Mapping[int, Sequence[float]], path: np.ndarray, goal, opponents,
+                   weights: TimeWeights, prob: ProbabilityParams, horizon: float) -> dict:
+    """`shoot_at_meeting`: where each attacker will meet the ball to shoot, id -> (x, y).
+
+    Its intercept (t* of section 3.3) of the ball's path with theta* of the shot from the ball
+    gives a first point; the shot aimed from there has another theta*, so the intercept is run
+    once more with that one, and the point it gives is the attacker's (one refinement: the shot
+    that `enumerate_candidates` then aims from it differs from that theta* only by how far the
+    two points differ). An attacker with no intercept within `horizon` in either step is left
+    out (its shot stays the ball's).
+    """
+    def meet(pose, theta):
+        res = intercept(pose, np.column_stack([path, np.full(len(path), theta)]), weights, DT, horizon)
+        return res.target[:2] if res.found else None
+
+    r = prob.opponent_radius
+    th0 = shoot_direction(path[0], goal, opponents, robot_radius=r).theta_star
+    out = {}
+    for i, pose in attackers.items():
+        first = meet(pose, th0)
+        if first is None:
+            continue
+        second = meet(pose, shoot_direction(first, goal, opponents, robot_radius=r).theta_star)
+        if second is not None:
+            out[i] = second
+    return out
+
+
 def plan_frame(poses: Mapping[int, Sequence[float]], path: np.ndarray, opponents: np.ndarray,
                weights: TimeWeights, prob: ProbabilityParams, params: TeamParams,
                paper: HysteresisSelector) -> Plan:
@@ -171,15 +200,8 @@ def plan_frame(poses: Mapping[int, Sequence[float]], path: np.ndarray, opponents
             return res.t_star if res.found else max(res.t_hat, params.horizon)
         return time_estimate(pose, (point[0], point[1], theta), weights)
 
-    meeting = None
-    if params.shoot_at_meeting and attackers:
-        th0 = shoot_direction(ball, goal, opponents, robot_radius=prob.opponent_radius).theta_star
-        f0 = np.column_stack([path, np.full(len(path), th0)])
-        meeting = {}
-        for i, q in attackers.items():
-            res = intercept(q, f0, weights, DT, params.horizon)
-            if res.found:
-                meeting[i] = res.target[:2]
+    meeting = (meeting_points(attackers, path, goal, opponents, weights, prob, params.horizon)
+               if params.shoot_at_meeting and attackers else None)
     cands = enumerate_candidates(attackers, ball, goal, opponents, t_hat, prob,
                                  lead=params.pass_lead, meeting=meeting) if attackers else []
     chosen = select(cands, attackers, params.selector, paper)

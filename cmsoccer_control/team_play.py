@@ -584,8 +584,10 @@ def enumerate_candidates(attackers: Mapping[int, Sequence[float]], ball, goal: G
     times are kept and give value 0. Team-mates are not treated as blockers.
 
     `meeting` (optional, beyond the paper) maps an attacker id to the point (x, y) where it
-    will meet the moving ball (f(t*)); that attacker's shot is then aimed and its Pr_shoot
-    taken from there instead of from the ball's present position.
+    will meet the moving ball (its f(t*), `team_plan.meeting_points`); that attacker's shot is
+    then aimed and its Pr_shoot taken from there instead of from the ball's present position,
+    and its T_hat is taken with that aim. A meeting point on or behind the goal line (a ball
+    already going in, where Pr_shoot is 0) is ignored: the ball's own shot is kept.
     """
     ball_xy = _xy(ball)
     opp = _opponent_array(opponents)
@@ -613,8 +615,8 @@ def enumerate_candidates(attackers: Mapping[int, Sequence[float]], ball, goal: G
     out: list[Candidate] = []
     for a in ids:
         th, pr = shot_from_ball.theta_star, pr_ball
-        if meeting is not None and a in meeting:
-            meet = _xy(meeting[a])
+        meet = _xy(meeting[a]) if meeting is not None and a in meeting else None
+        if meet is not None and _goal_outward_sign(goal) * (meet[0] - goal.x) < 0.0:
             aim = shoot_direction(meet, goal, opp, robot_radius=r_opp)
             th, pr = aim.theta_star, _pr_shoot_from_aim(aim, meet, goal, params)
         out.append(Candidate(attacker=a, action="shoot", receiver=None, pr_pass=None,

@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 
 from cmsoccer_control import roles, team_plan
-from cmsoccer_control.motion import TimeWeights
-from cmsoccer_control.team_play import HysteresisSelector, ProbabilityParams, pr_pass
+from cmsoccer_control.motion import TimeWeights, intercept
+from cmsoccer_control.team_play import HysteresisSelector, ProbabilityParams, pr_pass, pr_shoot, shoot_direction
 from cmsoccer_msgs_py.field import GOAL_WIDTH, HALF_LENGTH, goal_attacked_by
 
 W = TimeWeights(w_d=1.15, w_alpha=0.36, w_gamma=0.62)
@@ -28,14 +28,33 @@ def test_shoot_at_meeting_values_each_shot_where_the_ball_is_met():
     its intercept meets the ball, so the shots differ; without it they all take the ball's Pr_shoot."""
     path = np.array([(0.0 + 0.6 * k / 30, 0.2 * k / 30) for k in range(61)])
     opps = np.array([[0.9, 0.1]])
+    goal = goal_attacked_by("yellow")
     plain = plan(path, opponents=opps)
     meet = plan(path, team_plan.TeamParams(shoot_at_meeting=True), opponents=opps)
-    assert len({c.pr_shoot for c in plain.candidates if c.action == "shoot"}) == 1
+    attackers = {i: q for i, q in POSES.items() if i != 0}
+    points = team_plan.meeting_points(attackers, path, goal, opps, W, ProbabilityParams(), 2.0)
+    # the expected points, by hand: intercept with the ball's shot, then with the shot from there
+    th0 = shoot_direction(path[0], goal, opps).theta_star
+    for i, pose in attackers.items():
+        first = intercept(pose, np.column_stack([path, np.full(61, th0)]), W, team_plan.DT, 2.0)
+        if not first.found:
+            assert i not in points
+            continue
+        th1 = shoot_direction(first.target[:2], goal, opps).theta_star
+        second = intercept(pose, np.column_stack([path, np.full(61, th1)]), W, team_plan.DT, 2.0)
+        assert points[i] == pytest.approx(second.target[:2])
+    assert points and set(points) != set(attackers)   # some meet the ball in time, some do not
     shots = {c.attacker: c for c in meet.candidates if c.action == "shoot"}
-    assert len({round(c.pr_shoot, 6) for c in shots.values()}) > 1
+    plain_shots = {c.attacker: c for c in plain.candidates if c.action == "shoot"}
+    assert len({c.pr_shoot for c in plain_shots.values()}) == 1
+    for i in attackers:
+        if i in points:
+            assert shots[i].pr_shoot == pytest.approx(pr_shoot(points[i], goal, opps))
+            assert shots[i].pr_shoot != pytest.approx(plain_shots[i].pr_shoot)
+        else:
+            assert shots[i] == plain_shots[i]
     assert [c for c in meet.candidates if c.action == "pass"] == [c for c in plain.candidates if c.action == "pass"]
     active = meet.candidates[meet.chosen].attacker
-    assert isinstance(meet.targets[active], np.ndarray)
     assert meet.targets[active][0, 2] == pytest.approx(meet.candidates[meet.chosen].theta_star)
 
 

@@ -328,19 +328,23 @@ def test_enumerate_candidates_n_squared(n):
 
 def test_enumerate_shot_from_meeting_point():
     """With `meeting`, an attacker's shot is aimed and valued from where it meets the ball."""
-    attackers = {1: (-0.5, 0.0, 0.0), 2: (0.3, -0.4, 0.0)}
+    attackers = {1: (-0.5, 0.0, 0.0), 2: (0.3, -0.4, 0.0), 3: (0.5, 0.4, 0.0)}
     ball, opps = (0.0, 0.0), [(1.0, 0.15)]
-    meet = {2: (0.9, -0.35)}  # attacker 1 has no meeting point: the ball's own shot
-    t_hat, _ = fake_t_hat(attackers)
+    # attacker 1 has no meeting point; attacker 3's is behind the goal line (a ball going in)
+    meet = {2: (0.9, -0.35), 3: (YELLOW_GOAL.x + 0.01, 0.0)}
+    t_hat, calls = fake_t_hat(attackers)
     cands = enumerate_candidates(attackers, ball, YELLOW_GOAL, opps, t_hat, ProbabilityParams(), meeting=meet)
     plain = enumerate_candidates(attackers, ball, YELLOW_GOAL, opps, t_hat, ProbabilityParams())
     shot = {c.attacker: c for c in cands if c.action == "shoot"}
-    assert shot[1] == next(c for c in plain if c.action == "shoot" and c.attacker == 1)
+    for a in (1, 3):  # both keep the ball's own shot
+        assert shot[a] == next(c for c in plain if c.action == "shoot" and c.attacker == a)
     aim = shoot_direction(meet[2], YELLOW_GOAL, opps)
+    assert aim.theta_star != pytest.approx(shot[1].theta_star, abs=0.05)
     assert shot[2].theta_star == pytest.approx(aim.theta_star)
     assert shot[2].pr_shoot == pytest.approx(pr_shoot(meet[2], YELLOW_GOAL, opps))
     assert shot[2].pr_shoot > shot[1].pr_shoot  # nearer the goal, out of the opponent's shadow
-    # the time is still to the (moving) ball, and the passes do not change
+    # the time is still to the (moving) ball, taken with the new aim, and the passes do not change
+    assert (2, ball, aim.theta_star) in calls
     assert shot[2].t_hat == pytest.approx(0.5 + math.hypot(0.3, 0.4))
     assert [c for c in cands if c.action == "pass"] == [c for c in plain if c.action == "pass"]
 
