@@ -80,6 +80,11 @@ class Plan:
     chosen: Optional[int]
 
 
+def _with_heading(path: np.ndarray, theta: float) -> np.ndarray:
+    """The ball's (K, 2) path as a (K, 3) target f(t) with the same theta* at every t."""
+    return np.column_stack([path, np.full(len(path), theta)])
+
+
 def formation(ids, team: str, goalie_id: int) -> Plan:
     """No ball estimate: the goalie in its goal, the others on the goal-centre line."""
     targets = {i: roles.goalie_target((0.0, 0.0), team) if i == goalie_id
@@ -120,7 +125,7 @@ def _slots(n: int, ball, path, opponents, goal, params: TeamParams, clear: Optio
     if params.pressers > 0 and n and not in_area:
         th = shoot_direction(ball, goal, opponents).theta_star if clear is None else clear
         for _ in range(min(params.pressers, n)):
-            slots.append((roles.PRESSER, np.column_stack([path, np.full(len(path), th)])))
+            slots.append((roles.PRESSER, _with_heading(path, th)))
     k = 0
     while len(slots) < n:
         if not any(r == roles.DEFENDER for r, _ in slots):
@@ -163,7 +168,7 @@ def meeting_points(attackers: Mapping[int, Sequence[float]], path: np.ndarray, g
     out (its shot stays the ball's).
     """
     def meet(pose, theta):
-        res = intercept(pose, np.column_stack([path, np.full(len(path), theta)]), weights, DT, horizon)
+        res = intercept(pose, _with_heading(path, theta), weights, DT, horizon)
         return res.target[:2] if res.found else None
 
     r = prob.opponent_radius
@@ -195,7 +200,7 @@ def plan_frame(poses: Mapping[int, Sequence[float]], path: np.ndarray, opponents
     def t_hat(robot_id, point, theta):
         pose = poses[robot_id]
         if point[0] == ball[0] and point[1] == ball[1]:  # the ball itself: it moves, intercept it
-            f = np.column_stack([path, np.full(len(path), theta)])
+            f = _with_heading(path, theta)
             res = intercept(pose, f, weights, DT, params.horizon)
             return res.t_star if res.found else max(res.t_hat, params.horizon)
         return time_estimate(pose, (point[0], point[1], theta), weights)
@@ -217,7 +222,7 @@ def plan_frame(poses: Mapping[int, Sequence[float]], path: np.ndarray, opponents
         if in_area:  # the goalie clears; the active robot waits at the edge of the area
             targets[active] = _area(roles.defender_target(ball, params.team, gap=0.2), params)
         else:
-            targets[active] = np.column_stack([path, np.full(len(path), th)])
+            targets[active] = _with_heading(path, th)
     assigned = {i: roles.GOALIE for i in poses if i == params.goalie_id}
     if active is not None:
         assigned[active] = roles.ACTIVE
@@ -230,7 +235,7 @@ def plan_frame(poses: Mapping[int, Sequence[float]], path: np.ndarray, opponents
     for i in assigned:
         if assigned[i] == roles.GOALIE and in_area:
             th = clearing_direction(ball, params.team, math.inf)
-            targets[i] = np.column_stack([path, np.full(len(path), th)])
+            targets[i] = _with_heading(path, th)
         elif assigned[i] == roles.GOALIE:
             targets[i] = roles.goalie_target(ball, params.team, path if params.goalie_predict else None)
     rest = sorted(i for i in poses if i not in assigned)
