@@ -74,7 +74,6 @@ class Fit:
     successes: int
 
 
-
 def log_likelihood(p, y):
     """sum y log p + (1 - y) log (1 - p) over the last axis, with p clipped to [EPS, 1 - EPS]:
     a float for 1-D p, one value per row for p (k, n) against y (n,)."""
