@@ -3,7 +3,7 @@
     python bench/quick_match.py [--minutes 10] [--seeds 1-16] [--jobs 2] [--selectors paper,always_shoot,pass_nearest]
                                 [--team k=v ...] [--prob k=v ...] [--ctrl k=v ...] [--opponent mix]
                                 [--png docs/img/bench_quick_match.png] [--plot-goals /tmp/goals.png] [--outcomes]
-                                [--outcomes-csv runs/shots.csv]
+                                [--outcomes-csv runs/shots.csv] [--kick 2.0 [--kick-by active]]
     python bench/quick_match.py --from-output RUN.txt [RUN2.txt ...] [--png ...]
 
 The same pybullet world, referee, scripted opponent and pure functions as the
@@ -21,6 +21,15 @@ plays nothing: it reads the per-match tables that earlier runs printed
 passes and shots the active robot carried out against what became of them
 (received, kept by the team, scored; match_stats.decision_outcomes): the data
 for calibrating the heuristics' parameters.
+--kick asks what if: the paper's robots push the ball, ours too, and a push
+is a dribble (the ball leaves a robot at 1 m/s at about 1.2 m/s and rolls
+0.4 m/s^2 slower, so the robot catches it up). With --kick S our robots on
+the ball's path (or only the active one, --kick-by active) get a kicker at
+each end: when the ball touches an end within 40 deg of the robot's axis
+and that end points within 30 deg of the robot's theta*, the ball leaves
+at S m/s along that end's direction (at most one kick per robot per
+0.5 s), checked on the frames that plan (two in three). The opponent has
+none. Only this bench has it; the graph does not.
 """
 from __future__ import annotations
 
@@ -43,7 +52,8 @@ from cmsoccer_control.team_plan import DT, TeamParams, plan_frame
 from cmsoccer_control.team_play import (HysteresisSelector, ProbabilityParams, lane_gaps, pass_back, shoot_direction,
                                         shot_features)
 from cmsoccer_control.weights import load_weights
-from cmsoccer_msgs_py.field import HALF_LENGTH, HALF_WIDTH, ROBOTS_PER_TEAM, goal_attacked_by, other_team
+from cmsoccer_msgs_py.field import (BALL_RADIUS, HALF_LENGTH, HALF_WIDTH, ROBOT_RADIUS, ROBOTS_PER_TEAM,
+                                    goal_attacked_by, other_team)
 from cmsoccer_msgs_py.paths import config_file
 from cmsoccer_sim import match_stats, opponents, referee
 from cmsoccer_sim.world import World, WorldParams
@@ -61,12 +71,37 @@ from cmsoccer_sim.world import World, WorldParams
 OUTCOME_FEATURES = ("width", "distance", "length", "lane_gap", "back", "ball_press", "receiver_press",
                     "receiver_time", "after", "travel", "aim_error")
 APPLY_STEP = 4      # physics steps (of 8 per frame) before a frame's commands act
+KICK_RECHARGE = 0.5  # s between two kicks of one robot (--kick)
+KICK_REACH = 0.01    # m of gap between robot and ball within which the kicker reaches it
+KICK_FACE = math.radians(40.0)   # the kicker's half-width: the ball's bearing off the robot's axis
+KICK_AIM = math.radians(30.0)    # a robot kicks only when that end points this close to its theta*
 OBSTACLE_LEAD = 0.5  # s, the motion controller's default obstacle_lead (--ctrl obstacle_lead=...)
 
 
+def kick_velocity(pose, ball, theta_star: float, speed: float):
+    """A kicker (not the paper's: its robots push): the ball's new (vx, vy), `speed` m/s along
+    the robot's axis, if the ball touches one of the robot's ends (a differential drive runs
+    both ways, so it has a kicker at each) within KICK_FACE of the axis, and that end points
+    within KICK_AIM of theta*; else None."""
+    x, y, phi = pose
+    dx, dy = ball[0] - x, ball[1] - y
+    if math.hypot(dx, dy) > ROBOT_RADIUS + BALL_RADIUS + KICK_REACH:
+        return None
+    bearing = math.atan2(dy, dx)
+    end = phi if math.cos(bearing - phi) >= 0.0 else phi + math.pi
+    if abs(math.remainder(bearing - end, 2 * math.pi)) > KICK_FACE:
+        return None
+    if abs(math.remainder(theta_star - end, 2 * math.pi)) > KICK_AIM:
+        return None
+    return speed * math.cos(end), speed * math.sin(end)
+
+
 def play(selector: str, seconds: float, seed: int, team_kw: dict, opponent: str = "mix",
-         opponent_speed: float = 0.6, ctrl_kw: dict | None = None, prob_kw: dict | None = None) -> dict:
+         opponent_speed: float = 0.6, ctrl_kw: dict | None = None, prob_kw: dict | None = None,
+         kick: float = 0.0, kick_by: str = "chasers") -> dict:
     rng = np.random.default_rng(seed)
+    kicked_at = {}   # robot id -> t of its last kick (the kicker's recharge)
+    kicks = 0
     world = World(WorldParams())
     ours, theirs = "yellow", other_team("yellow")
     weights = load_weights(config_file("motion_weights.yaml"))
@@ -116,6 +151,18 @@ def play(selector: str, seconds: float, seed: int, team_kw: dict, opponent: str 
         if running and k % 3 != 2:  # the radio's 20 Hz: two frames in three send
             path = np.vstack([[bx, by], predict_trajectory(bx, by, bvx, bvy, tp.horizon, DT)])
             plan = plan_frame(poses, path, opp_xy, weights, prob, tp, paper)
+            if kick > 0.0:
+                active = None if plan.chosen is None else plan.candidates[plan.chosen].attacker
+                for i, target in plan.targets.items():
+                    if not isinstance(target, np.ndarray) or t - kicked_at.get(i, -1e9) < KICK_RECHARGE:
+                        continue
+                    if kick_by == "active" and i != active:
+                        continue
+                    v = kick_velocity(poses[i], (bx, by), float(target[0, 2]), kick)
+                    if v is not None:
+                        world.place_ball(bx, by, *v)
+                        kicked_at[i] = t
+                        kicks += 1
             roles_now = "".join(plan.roles.get(i, "-")[0] for i in range(ROBOTS_PER_TEAM))
             if plan.chosen is not None:
                 c = plan.candidates[plan.chosen]
@@ -189,8 +236,8 @@ def play(selector: str, seconds: float, seed: int, team_kw: dict, opponent: str 
                                                              2.0 * math.pi)))
         outcomes.append((d.action, d.pr, result, f))
     return dict(selector=selector, seed=seed, score=dict(ref.score), stats=st, duration=seconds,
-                wall=time.monotonic() - t_wall, goals=goals, log=(t_log, ball_log, robots_log), roles=roles_log,
-                actions=actions, outcomes=outcomes)
+                wall=time.monotonic() - t_wall, kicks=kicks, goals=goals, log=(t_log, ball_log, robots_log),
+                roles=roles_log, actions=actions, outcomes=outcomes)
 
 
 def plot_goals(r: dict, path, before: float = 4.0, most: int = 6) -> None:
@@ -268,15 +315,15 @@ def seed_list(text: str) -> list[int]:
 
 
 def _one(args) -> dict:
-    sel, seconds, seed, team_kw, opponent, ctrl_kw, prob_kw, plot = args
-    r = play(sel, seconds, seed, team_kw, opponent, ctrl_kw=ctrl_kw, prob_kw=prob_kw)
+    sel, seconds, seed, team_kw, opponent, ctrl_kw, prob_kw, plot, kick, kick_by = args
+    r = play(sel, seconds, seed, team_kw, opponent, ctrl_kw=ctrl_kw, prob_kw=prob_kw, kick=kick, kick_by=kick_by)
     if plot:
         plot_goals(r, plot.replace(".png", f"_{sel}_{seed}.png"))
     del r["log"], r["roles"]  # big; the parent needs the figures only
     n_act = max(1, sum(r["actions"].values()))
     mix = ", ".join(f"{k} {v / n_act:.0%}" for k, v in sorted(r["actions"].items()))
     progress(f"{sel} seed {seed}: {r['score']['yellow']}-{r['score']['blue']} in {r['wall']:.0f} s wall; "
-             f"chosen: {mix}")
+             f"chosen: {mix}" + (f"; {r['kicks']} kicks" if kick else ""))
     return r
 
 
@@ -326,6 +373,11 @@ def main():
     ap.add_argument("--outcomes-csv", default="", metavar="FILE",
                     help="write every carried-out action (selector, seed, action, pr, result and "
                          "OUTCOME_FEATURES) to FILE, the input of bench/fit_pr_shoot.py and bench/pass_outcomes.py")
+    ap.add_argument("--kick", type=float, default=0.0, metavar="M_PER_S",
+                    help="what if our robots had a kicker (the paper's did not): kick speed, m/s (docstring)")
+    ap.add_argument("--kick-by", choices=("chasers", "active"), default="chasers",
+                    help="with --kick: every robot on the ball's path (the active robot and the pressers) "
+                         "kicks, or the active robot alone")
     ap.add_argument("--team", nargs="*", default=[], help="TeamParams overrides k=v")
     ap.add_argument("--prob", nargs="*", default=[], help="ProbabilityParams overrides k=v")
     ap.add_argument("--ctrl", nargs="*", default=[], help="ControlParams overrides k=v")
@@ -343,7 +395,7 @@ def main():
         sels = list(dict.fromkeys(r["selector"] for r in results))
         seeds = sorted({r["seed"] for r in results})
     else:
-        jobs = [(sel, a.minutes * 60, seed, team_kw, a.opponent, ctrl_kw, prob_kw, a.plot_goals)
+        jobs = [(sel, a.minutes * 60, seed, team_kw, a.opponent, ctrl_kw, prob_kw, a.plot_goals, a.kick, a.kick_by)
                 for sel in sels for seed in seeds]
         if a.jobs > 1:
             with ProcessPoolExecutor(a.jobs) as pool:
