@@ -22,10 +22,11 @@ passes and shots the active robot carried out against what became of them
 (received, kept by the team, scored; match_stats.decision_outcomes): the data
 for calibrating the heuristics' parameters.
 --kick asks what if: the paper's robots push the ball, ours too, and a push
-is a dribble (the ball leaves a robot at 1 m/s at about 1.2 m/s and rolls
-0.4 m/s^2 slower, so the robot catches it up). With --kick S our robots on
-the ball's path (or only the active one, --kick-by active) get a kicker at
-each end: when the ball touches an end within 40 deg of the robot's axis
+is a dribble (a robot driving at 1 m/s sends the ball off at about 1.2 m/s,
+the ball slows by 0.4 m/s^2, and the robot catches it up). With --kick S our
+robots whose target is the ball's path (the active robot, the pressers, and
+the goalie when it clears; or only the active one, --kick-by active) get a
+kicker at each end: when the ball touches an end within 40 deg of the robot's axis
 and that end points within 30 deg of the robot's theta*, the ball leaves
 at S m/s along that end's direction (at most one kick per robot per
 0.5 s), checked on the frames that plan (two in three). The opponent has
@@ -80,7 +81,7 @@ OBSTACLE_LEAD = 0.5  # s, the motion controller's default obstacle_lead (--ctrl 
 
 def kick_velocity(pose, ball, theta_star: float, speed: float):
     """A kicker (not the paper's: its robots push): the ball's new (vx, vy), `speed` m/s along
-    the robot's axis, if the ball touches one of the robot's ends (a differential drive runs
+    the robot's axis out of the end the ball touches, if the ball touches one of the robot's ends (a differential drive runs
     both ways, so it has a kicker at each) within KICK_FACE of the axis, and that end points
     within KICK_AIM of theta*; else None."""
     x, y, phi = pose
@@ -159,7 +160,7 @@ def play(selector: str, seconds: float, seed: int, team_kw: dict, opponent: str 
                     if kick_by == "active" and i != active:
                         continue
                     v = kick_velocity(poses[i], (bx, by), float(target[0, 2]), kick)
-                    if v is not None:
+                    if v is not None:   # two kickers at one ball in a frame: the later one's kick stands
                         world.place_ball(bx, by, *v)
                         kicked_at[i] = t
                         kicks += 1
@@ -374,14 +375,17 @@ def main():
                     help="write every carried-out action (selector, seed, action, pr, result and "
                          "OUTCOME_FEATURES) to FILE, the input of bench/fit_pr_shoot.py and bench/pass_outcomes.py")
     ap.add_argument("--kick", type=float, default=0.0, metavar="M_PER_S",
-                    help="what if our robots had a kicker (the paper's did not): kick speed, m/s (docstring)")
+                    help="what if our robots had a kicker (the paper's did not): kick speed, m/s (see above)")
     ap.add_argument("--kick-by", choices=("chasers", "active"), default="chasers",
-                    help="with --kick: every robot on the ball's path (the active robot and the pressers) "
-                         "kicks, or the active robot alone")
+                    help="with --kick: every robot whose target is the ball's path kicks (the active robot, "
+                         "the pressers, the goalie clearing), or the active robot alone (none while the ball "
+                         "is in our defense area, where the active robot waits)")
     ap.add_argument("--team", nargs="*", default=[], help="TeamParams overrides k=v")
     ap.add_argument("--prob", nargs="*", default=[], help="ProbabilityParams overrides k=v")
     ap.add_argument("--ctrl", nargs="*", default=[], help="ControlParams overrides k=v")
     a = ap.parse_args()
+    if a.kick < 0.0:
+        ap.error("--kick is a speed in m/s: 0 (no kicker) or more")
     team_kw = {k: parse_value(v) for k, v in (kv.split("=", 1) for kv in a.team)}
     ctrl_kw = {k: parse_value(v) for k, v in (kv.split("=", 1) for kv in a.ctrl)}
     prob_kw = {k: parse_value(v) for k, v in (kv.split("=", 1) for kv in a.prob)}
