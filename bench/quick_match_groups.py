@@ -1,0 +1,96 @@
+"""Quick-match runs side by side: one group of bars per condition, one bar per selector.
+
+    python bench/quick_match_groups.py --group "no kicker" A.txt B.txt --group "kicker" C.txt D.txt
+                                       [--png docs/img/bench_quick_match_kick.png] [--title TEXT]
+
+Each group is the saved output of one or more bench/quick_match.py runs played
+under one condition (as --from-output reads them). Prints, per group and
+selector, the matches, goals and mean goal difference per 10 minutes with its
+standard error, and the paper's selection minus always-shoot on the seeds that
+both played (paired by seed); --png draws the bars with the +3 target line.
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import statistics
+
+from common import progress, pyplot, table  # noqa: I001
+from quick_match import rows_from_output
+
+
+def per_10_min(r: dict) -> float:
+    return (r["score"]["yellow"] - r["score"]["blue"]) * 600.0 / r["duration"]
+
+
+def mean_se(xs) -> tuple[float, float]:
+    xs = list(xs)
+    se = statistics.stdev(xs) / math.sqrt(len(xs)) if len(xs) > 1 else math.nan
+    return statistics.fmean(xs), se
+
+
+def summarise(results: list) -> tuple[list, tuple | None]:
+    """[(selector, n, goals for, against, mean, se)] and the paired paper - always_shoot (n, mean, se)."""
+    rows, by = [], {}
+    for r in results:
+        by.setdefault(r["selector"], {})[r["seed"]] = r
+    for sel, matches in by.items():
+        m, se = mean_se(per_10_min(r) for r in matches.values())
+        rows.append((sel, len(matches), sum(r["score"]["yellow"] for r in matches.values()),
+                     sum(r["score"]["blue"] for r in matches.values()), m, se))
+    both = sorted(set(by.get("paper", {})) & set(by.get("always_shoot", {})))
+    paired = None
+    if len(both) > 1:
+        m, se = mean_se(per_10_min(by["paper"][s]) - per_10_min(by["always_shoot"][s]) for s in both)
+        paired = (len(both), m, se)
+    return rows, paired
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--group", nargs="+", action="append", required=True, metavar=("LABEL", "FILE"),
+                    help="a label, then the saved quick_match outputs played under it")
+    ap.add_argument("--png", default="")
+    ap.add_argument("--title", default="quick matches, goal difference per 10 min (mean +- s.e.)")
+    a = ap.parse_args()
+    groups = []
+    for label, *files in a.group:
+        if not files:
+            ap.error(f"--group {label!r} names no files")
+        _, results, _ = rows_from_output(files)
+        groups.append((label, *summarise(results)))
+    out = []
+    for label, rows, paired in groups:
+        for sel, n, gf, ga, m, se in rows:
+            out.append([label, sel, n, gf, ga, f"{m:+.2f} +- {se:.2f}"])
+        if paired:
+            out.append([label, "paper - always_shoot (paired)", paired[0], "", "", f"{paired[1]:+.2f} +- {paired[2]:.2f}"])
+    print(table(["condition", "selector", "matches", "goals for", "against", "diff / 10 min"], out))
+    if a.png:
+        plt = pyplot()
+        sels = list(dict.fromkeys(row[0] for _, rows, _ in groups for row in rows))
+        fig, ax = plt.subplots(figsize=(1.2 + 1.6 * len(groups), 3.4))
+        width = 0.8 / len(sels)
+        colours = ["goldenrod", "tab:blue", "tab:grey"]
+        for j, sel in enumerate(sels):
+            xs, ms, ses = [], [], []
+            for g, (_, rows, _) in enumerate(groups):
+                for row in rows:
+                    if row[0] == sel:
+                        xs.append(g + (j - (len(sels) - 1) / 2) * width)
+                        ms.append(row[4])
+                        ses.append(row[5])
+            ax.bar(xs, ms, width, yerr=ses, capsize=4, color=colours[j % len(colours)], label=sel)
+        ax.axhline(3.0, color="k", ls="--", lw=1, label="target +3")
+        ax.axhline(0.0, color="grey", lw=0.8)
+        ax.set_xticks(range(len(groups)), [g[0] for g in groups], fontsize=8)
+        ax.set_ylabel("goal difference / 10 min")
+        ax.set_title(a.title, fontsize=9)
+        ax.legend(fontsize=7)
+        fig.tight_layout()
+        fig.savefig(a.png, dpi=110)
+        progress(f"wrote {a.png}")
+
+
+if __name__ == "__main__":
+    main()

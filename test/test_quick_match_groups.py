@@ -1,0 +1,31 @@
+"""bench/quick_match_groups.py: per-selector totals and the paper's edge paired by seed."""
+import sys
+from pathlib import Path
+
+import pytest
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "bench"))
+
+import quick_match_groups as qg  # noqa: E402
+
+
+def match(selector, seed, gf, ga):
+    return dict(selector=selector, seed=seed, score={"yellow": gf, "blue": ga}, duration=300.0)
+
+
+def test_totals_and_the_paired_difference_use_only_seeds_both_played():
+    results = [match("paper", 1, 3, 1), match("paper", 2, 1, 1), match("paper", 3, 5, 0),
+               match("always_shoot", 1, 1, 1), match("always_shoot", 2, 2, 0)]
+    rows, paired = qg.summarise(results)
+    by = {r[0]: r for r in rows}
+    assert by["paper"][:4] == ("paper", 3, 9, 2)
+    assert by["paper"][4] == pytest.approx((4 + 0 + 10) / 3)      # per 10 min from 5-minute matches
+    assert by["always_shoot"][:4] == ("always_shoot", 2, 3, 1)
+    n, mean, se = paired                                            # seeds 1 and 2: (4 - 0), (0 - 4)
+    assert (n, mean) == (2, pytest.approx(0.0))
+    assert se == pytest.approx(4.0)
+
+
+def test_no_pairing_without_both_selectors():
+    rows, paired = qg.summarise([match("paper", 1, 1, 0), match("paper", 2, 0, 0)])
+    assert paired is None and rows[0][1] == 2
