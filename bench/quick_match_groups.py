@@ -64,7 +64,8 @@ def main() -> None:
         for sel, n, gf, ga, m, se in rows:
             out.append([label, sel, n, gf, ga, f"{m:+.2f} +- {se:.2f}"])
         if paired:
-            out.append([label, "paper - always_shoot (paired)", paired[0], "", "", f"{paired[1]:+.2f} +- {paired[2]:.2f}"])
+            n, m, se = paired
+            out.append([label, "paper - always_shoot (paired)", n, "", "", f"{m:+.2f} +- {se:.2f}"])
     print(table(["condition", "selector", "matches", "goals for", "against", "diff / 10 min"], out))
     if a.png:
         plt = pyplot()
