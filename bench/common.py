@@ -55,3 +55,17 @@ def calibration_panel(ax, cal, predicted: str, observed: str, title: str, fit_la
     ax.set(xlabel=f"predicted {predicted} (band mean)", ylabel=observed, xlim=(0, 1), ylim=(0, 1))
     ax.legend(fontsize=8)
     ax.set_title(title, fontsize=9)
+
+
+def finish_goal_chart(fig, ax, ticks, labels, title: str, png, legend_size: int = 8, tick_size=None) -> None:
+    """The goal-difference bar charts' common end: the +3 target and zero lines, the axis labels,
+    the title and legend; saved to `png`."""
+    ax.axhline(3.0, color="k", ls="--", lw=1, label="target +3")
+    ax.axhline(0.0, color="grey", lw=0.8)
+    ax.set_xticks(list(ticks), labels, fontsize=tick_size)
+    ax.set_ylabel("goal difference / 10 min")
+    ax.set_title(title, fontsize=9)
+    ax.legend(fontsize=legend_size)
+    fig.tight_layout()
+    fig.savefig(png, dpi=110)
+    progress(f"wrote {png}")

@@ -45,7 +45,7 @@ from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 
-from common import parse_value, progress, pyplot, table  # noqa: I001
+from common import finish_goal_chart, parse_value, progress, pyplot, table  # noqa: I001
 
 from cmsoccer_control.ball_filter import predict_trajectory
 from cmsoccer_control.motion import ControlParams, control_step, lead_obstacles
@@ -434,15 +434,8 @@ def main():
         fig, ax = plt.subplots(figsize=(6, 3.2))
         x = range(len(totals))
         ax.bar(x, [t["mean"] for t in totals], yerr=[t["se"] for t in totals], capsize=6, color="goldenrod")
-        ax.axhline(3.0, color="k", ls="--", lw=1, label="target +3")
-        ax.axhline(0.0, color="grey", lw=0.8)
-        ax.set_xticks(list(x), [t["selector"] for t in totals])
-        ax.set_ylabel("goal difference / 10 min")
-        ax.set_title(f"quick matches: {len(seeds)} x {a.minutes:g} min per selector vs '{a.opponent}'", fontsize=9)
-        ax.legend(fontsize=8)
-        fig.tight_layout()
-        fig.savefig(a.png, dpi=110)
-        progress(f"wrote {a.png}")
+        finish_goal_chart(fig, ax, x, [t["selector"] for t in totals],
+                          f"quick matches: {len(seeds)} x {a.minutes:g} min per selector vs '{a.opponent}'", a.png)
 
 
 if __name__ == "__main__":

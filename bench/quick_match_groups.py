@@ -15,7 +15,7 @@ import argparse
 import math
 import statistics
 
-from common import progress, pyplot, table  # noqa: I001
+from common import finish_goal_chart, pyplot, table  # noqa: I001
 from quick_match import rows_from_output
 
 
@@ -82,15 +82,8 @@ def main() -> None:
                         ms.append(row[4])
                         ses.append(row[5])
             ax.bar(xs, ms, width, yerr=ses, capsize=4, color=colours[j % len(colours)], label=sel)
-        ax.axhline(3.0, color="k", ls="--", lw=1, label="target +3")
-        ax.axhline(0.0, color="grey", lw=0.8)
-        ax.set_xticks(range(len(groups)), [g[0] for g in groups], fontsize=8)
-        ax.set_ylabel("goal difference / 10 min")
-        ax.set_title(a.title, fontsize=9)
-        ax.legend(fontsize=7)
-        fig.tight_layout()
-        fig.savefig(a.png, dpi=110)
-        progress(f"wrote {a.png}")
+        finish_goal_chart(fig, ax, range(len(groups)), [g[0] for g in groups], a.title, a.png,
+                          legend_size=7, tick_size=8)
 
 
 if __name__ == "__main__":
