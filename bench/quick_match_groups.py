@@ -14,6 +14,7 @@ from __future__ import annotations
 import argparse
 import math
 import statistics
+import textwrap
 
 from common import finish_goal_chart, pyplot, table  # noqa: I001
 from quick_match import rows_from_output
@@ -82,7 +83,7 @@ def main() -> None:
                         ms.append(row[4])
                         ses.append(row[5])
             ax.bar(xs, ms, width, yerr=ses, capsize=4, color=colours[j % len(colours)], label=sel)
-        finish_goal_chart(fig, ax, range(len(groups)), [g[0] for g in groups], a.title, a.png,
+        finish_goal_chart(fig, ax, range(len(groups)), [textwrap.fill(g[0], 22) for g in groups], a.title, a.png,
                           legend_size=7, tick_size=8)
 
 
