@@ -14,7 +14,12 @@ STAMP="$VENV/.cmsoccer-bootstrap"
 _say() { printf '[bootstrap] %s\n' "$*" >&2; }
 _die() { printf '[bootstrap] ERROR: %s\n' "$*" >&2; exit 1; }
 
-_is_py312() { [ -n "$1" ] && "$1" -c 'import sys; sys.exit(sys.version_info[:2] != (3, 12))' >/dev/null 2>&1; }
+# A 3.12 that is not itself a venv's: with another venv active (another clone's .venv, say),
+# `python3.12` is that venv's, and a venv made from it would see neither its packages nor ROS.
+_is_py312() {
+  [ -n "$1" ] && "$1" -c 'import sys; sys.exit(sys.version_info[:2] != (3, 12) or sys.prefix != sys.base_prefix)' \
+    >/dev/null 2>&1
+}
 
 _find_python() {
   local c
