@@ -81,9 +81,9 @@ OBSTACLE_LEAD = 0.5  # s, the motion controller's default obstacle_lead (--ctrl 
 
 def kick_velocity(pose, ball, theta_star: float, speed: float):
     """A kicker (not the paper's: its robots push): the ball's new (vx, vy), `speed` m/s along
-    the robot's axis out of the end the ball touches, if the ball touches one of the robot's ends (a differential drive runs
-    both ways, so it has a kicker at each) within KICK_FACE of the axis, and that end points
-    within KICK_AIM of theta*; else None."""
+    the robot's axis out of the end the ball touches, if it touches one of the robot's ends (a
+    differential drive runs both ways, so it has a kicker at each) within KICK_FACE of the axis,
+    and that end points within KICK_AIM of theta*; else None."""
     x, y, phi = pose
     dx, dy = ball[0] - x, ball[1] - y
     if math.hypot(dx, dy) > ROBOT_RADIUS + BALL_RADIUS + KICK_REACH:
@@ -315,6 +315,30 @@ def seed_list(text: str) -> list[int]:
     return out
 
 
+def per_10_min(r: dict) -> float:
+    """A match's goal difference (ours - theirs) per 10 minutes."""
+    return (r["score"]["yellow"] - r["score"]["blue"]) * 600 / r["duration"]
+
+
+def mean_se(xs) -> tuple[float, float]:
+    """Mean and standard error of the mean (nan for a single value)."""
+    xs = list(xs)
+    se = statistics.stdev(xs) / math.sqrt(len(xs)) if len(xs) > 1 else math.nan
+    return statistics.fmean(xs), se
+
+
+def selector_totals(results, sels) -> list[dict]:
+    """Per selector: matches n, goals for gf and against ga, and the mean goal difference per 10
+    minutes with its standard error."""
+    totals = []
+    for sel in sels:
+        mine = [r for r in results if r["selector"] == sel]
+        mean, se = mean_se(per_10_min(r) for r in mine)
+        totals.append(dict(selector=sel, n=len(mine), gf=sum(r["score"]["yellow"] for r in mine),
+                           ga=sum(r["score"]["blue"] for r in mine), mean=mean, se=se))
+    return totals
+
+
 def _one(args) -> dict:
     sel, seconds, seed, team_kw, opponent, ctrl_kw, prob_kw, plot, kick, kick_by = args
     r = play(sel, seconds, seed, team_kw, opponent, ctrl_kw=ctrl_kw, prob_kw=prob_kw, kick=kick, kick_by=kick_by)
@@ -412,13 +436,7 @@ def main():
             rows.append([r["selector"], r["seed"], gf, ga, f"{(gf - ga) * 600 / r['duration']:+.1f}",
                          st.passes["yellow"], st.passes_completed["yellow"], st.shots["yellow"], st.shots["blue"],
                          f"{st.possession['yellow']:.0%}", f"{st.possession['blue']:.0%}", f"{r['wall']:.0f}"])
-    totals = []
-    for sel in sels:
-        mine = [r for r in results if r["selector"] == sel]
-        diffs = [(r["score"]["yellow"] - r["score"]["blue"]) * 600 / r["duration"] for r in mine]
-        se = statistics.stdev(diffs) / math.sqrt(len(diffs)) if len(diffs) > 1 else math.nan
-        totals.append(dict(selector=sel, n=len(mine), gf=sum(r["score"]["yellow"] for r in mine),
-                           ga=sum(r["score"]["blue"] for r in mine), mean=statistics.fmean(diffs), se=se))
+    totals = selector_totals(results, sels)
     print(f"\n{a.minutes:g} sim minutes per match, quick (no ROS, true state), opponent {a.opponent!r}\n")
     print(table(["selector", "seed", "for", "against", "diff/10min", "passes", "completed", "shots",
                  "shots against", "poss.", "opp. poss.", "wall s"], rows))

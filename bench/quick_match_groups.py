@@ -12,33 +12,17 @@ both played (paired by seed); --png draws the bars with the +3 target line.
 from __future__ import annotations
 
 import argparse
-import math
-import statistics
 import textwrap
 
 from common import finish_goal_chart, pyplot, table  # noqa: I001
-from quick_match import rows_from_output
-
-
-def per_10_min(r: dict) -> float:
-    return (r["score"]["yellow"] - r["score"]["blue"]) * 600.0 / r["duration"]
-
-
-def mean_se(xs) -> tuple[float, float]:
-    xs = list(xs)
-    se = statistics.stdev(xs) / math.sqrt(len(xs)) if len(xs) > 1 else math.nan
-    return statistics.fmean(xs), se
+from quick_match import mean_se, per_10_min, rows_from_output, selector_totals
 
 
 def summarise(results: list) -> tuple[list, tuple | None]:
     """[(selector, n, goals for, against, mean, se)] and the paired paper - always_shoot (n, mean, se)."""
-    rows, by = [], {}
-    for r in results:
-        by.setdefault(r["selector"], {})[r["seed"]] = r
-    for sel, matches in by.items():
-        m, se = mean_se(per_10_min(r) for r in matches.values())
-        rows.append((sel, len(matches), sum(r["score"]["yellow"] for r in matches.values()),
-                     sum(r["score"]["blue"] for r in matches.values()), m, se))
+    sels = list(dict.fromkeys(r["selector"] for r in results))
+    rows = [(t["selector"], t["n"], t["gf"], t["ga"], t["mean"], t["se"]) for t in selector_totals(results, sels)]
+    by = {sel: {r["seed"]: r for r in results if r["selector"] == sel} for sel in sels}
     both = sorted(set(by.get("paper", {})) & set(by.get("always_shoot", {})))
     paired = None
     if len(both) > 1:
