@@ -10,6 +10,12 @@ Reads every shot carried out (its open width w, distance D and whether it scored
 2. fits on all the shots and prints the parameters as `--prob k=v` overrides for
    quick_match and as config/team.yaml lines;
 3. prints (and plots) predicted against scored, by band of predicted Pr_shoot and by distance.
+
+A shot counts as scored as quick_match --outcomes judges it (our goal within 5 s and before our next
+touch). With --horizon H it counts as scored if our next goal came within H s of the release, whoever
+touched the ball in between, and before the opponent's (the CSV's next_goal column): a Pr_shoot that
+credits a push with the goal it leads to, which is what a "shot" from far out is in a world where the
+ball is pushed, not kicked.
 """
 from __future__ import annotations
 
@@ -29,8 +35,9 @@ from cmsoccer_sim.match_stats import calibration
 SHOOT_KEYS = ("shoot_max", "shoot_width_ref", "shoot_dist_free", "shoot_dist_scale", "shoot_blocked")
 
 
-def read_shots(paths):
-    """(seed, w, D, scored) arrays of the shots in the CSV files; rows without features are skipped."""
+def read_shots(paths, horizon: float = 0.0):
+    """(seed, w, D, scored) arrays of the shots in the CSV files; rows without features are skipped.
+    horizon > 0: scored means next_goal <= horizon (see the module docstring)."""
     seeds, w, d, y = [], [], [], []
     for path in paths:
         with open(path, newline="") as f:
@@ -40,7 +47,12 @@ def read_shots(paths):
                 seeds.append(int(row["seed"]))
                 w.append(float(row["width"]))
                 d.append(float(row["distance"]))
-                y.append(row["result"] == "scored")
+                if horizon > 0.0:
+                    if "next_goal" not in row:
+                        raise SystemExit(f"{path} has no next_goal column (made before --horizon existed)")
+                    y.append(float(row["next_goal"]) <= horizon)
+                else:
+                    y.append(row["result"] == "scored")
     if not seeds:
         raise SystemExit(f"no shots with features in {', '.join(paths)} (made with --outcomes-csv?)")
     return np.array(seeds), np.array(w), np.array(d), np.array(y)
@@ -50,11 +62,17 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("csv", nargs="+")
     ap.add_argument("--png", default="", help="calibration plot (e.g. docs/img/bench_pr_shoot_fit.png)")
+    ap.add_argument("--horizon", type=float, default=0.0, metavar="H",
+                    help="scored = our next goal within H s of the release, whoever touched the ball "
+                         "(default 0: quick_match's own judgement, within 5 s and before our next touch)")
     a = ap.parse_args()
-    seeds, w, d, y = read_shots(a.csv)
+    if a.horizon < 0.0:
+        ap.error("--horizon must be >= 0")
+    seeds, w, d, y = read_shots(a.csv, a.horizon)
+    label = f"goal within {a.horizon:g} s" if a.horizon > 0.0 else "scored within 5 s"
     base = ProbabilityParams()
     print(f"{len(y)} shots with features from {len(set(seeds))} matches, {int(y.sum())} scored "
-          f"({y.mean():.3f})\n")
+          f"({y.mean():.3f}; {label})\n")
 
     t0 = time.monotonic()
     odd = seeds % 2 == 1
@@ -94,7 +112,7 @@ def main():
     if a.png:
         plt = pyplot()
         fig, axs = plt.subplots(1, 2, figsize=(10, 3.8))
-        calibration_panel(axs[0], cal, "Pr_shoot", "scored within 5 s", f"{len(y)} shots, {int(y.sum())} scored")
+        calibration_panel(axs[0], cal, "Pr_shoot", label, f"{len(y)} shots, {int(y.sum())} scored")
         for j, (lo, hi, m) in enumerate(d_bins):
             axs[1].bar((lo + hi) / 2, y[m].mean(), width=0.4, color="lightsteelblue",
                        label="scored" if j == 0 else None)

@@ -69,8 +69,10 @@ from cmsoccer_sim.world import World, WorldParams
 # to the next touch (0: it began before the ball left; inf: none within 3 s, or the ball was placed
 # first), the m between where the ball left and where it was then, and for a pass the angle (deg)
 # between that displacement and the direction from the ball to the receiver at the release touch.
+# next_goal: the s from the release touch to our next goal, if it comes before theirs (else inf;
+# match_stats.next_goal), the label of bench/fit_pr_shoot.py --horizon.
 OUTCOME_FEATURES = ("width", "distance", "length", "lane_gap", "back", "ball_press", "receiver_press",
-                    "receiver_time", "after", "travel", "aim_error")
+                    "receiver_time", "after", "travel", "aim_error", "next_goal")
 APPLY_STEP = 4      # physics steps (of 8 per frame) before a frame's commands act
 KICK_RECHARGE = 0.5  # s between two kicks of one robot (--kick)
 KICK_REACH = 0.01    # m of gap between robot and ball within which the kicker reaches it
@@ -211,6 +213,7 @@ def play(selector: str, seconds: float, seed: int, team_kw: dict, opponent: str 
     ts = match_stats.touches(t_log, ball_log, robots_log)   # once, for both
     st = match_stats.match_stats(t_log, ball_log, robots_log, ts=ts)
     scored = [(k + 1) * DT for k, team in goals if team == ours]
+    conceded = [(k + 1) * DT for k, team in goals if team != ours]
     outcomes = []
     for d, result, i in match_stats.decision_outcomes(ts, decisions, ours, scored, with_release=True):
         # The features of the action (--outcomes-csv), from its decision frame's log: a shot's that
@@ -229,6 +232,7 @@ def play(selector: str, seconds: float, seed: int, team_kw: dict, opponent: str 
                      lane_gaps=gaps, receiver_time=receiver_time.get(d.t, math.nan), back=pass_back(ball, recv, goal),
                      ball_press=float(np.min(np.hypot(*(opp_k - ball).T))),
                      receiver_press=float(np.min(np.hypot(*(opp_k - recv).T))))
+        f["next_goal"] = match_stats.next_goal(ts[i].t, scored, conceded)
         f["after"], f["travel"], heading = match_stats.flight(t_log, ball_log, robots_log, ts, i, cuts=placed)
         if d.action == "pass" and math.isfinite(heading):
             k0 = min(int(round(ts[i].t / DT)), n_frames - 1)

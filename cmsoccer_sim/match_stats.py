@@ -13,6 +13,7 @@ robot centre), then:
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -154,6 +155,18 @@ def decision_outcomes(ts: list[Touch], decisions: list[Decision], team: str, goa
             result = "scored" if any(x.t < g <= end for g in goal_times) else "missed"
         out.append((d, result, i) if with_release else (d, result))
     return out
+
+
+def next_goal(t: float, goals_for, goals_against) -> float:
+    """Seconds from t to `goals_for`'s first goal after t, if it comes before the first goal
+    after t in `goals_against`; inf if the other team scores first or nobody does.
+
+    The label of a long-horizon Pr_shoot (bench/fit_pr_shoot.py --horizon): whether a goal
+    followed an action within H s, whoever touched the ball in between, so that a push that
+    moves the ball up the field is credited with the goal it leads to."""
+    ours = min((g for g in goals_for if g > t), default=math.inf)
+    theirs = min((g for g in goals_against if g > t), default=math.inf)
+    return ours - t if ours < theirs else math.inf
 
 
 def flight(t, ball, robots: dict, ts: list[Touch], i: int, horizon: float = 3.0, cuts=(),
