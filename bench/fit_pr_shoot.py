@@ -41,18 +41,16 @@ def read_shots(paths, horizon: float = 0.0):
     seeds, w, d, y = [], [], [], []
     for path in paths:
         with open(path, newline="") as f:
-            for row in csv.DictReader(f):
+            reader = csv.DictReader(f)
+            if horizon > 0.0 and "next_goal" not in (reader.fieldnames or ()):
+                raise SystemExit(f"{path} has no next_goal column (made before --horizon existed)")
+            for row in reader:
                 if row["action"] != "shoot" or row["width"] in ("", "nan") or row["distance"] in ("", "nan"):
                     continue
                 seeds.append(int(row["seed"]))
                 w.append(float(row["width"]))
                 d.append(float(row["distance"]))
-                if horizon > 0.0:
-                    if "next_goal" not in row:
-                        raise SystemExit(f"{path} has no next_goal column (made before --horizon existed)")
-                    y.append(float(row["next_goal"]) <= horizon)
-                else:
-                    y.append(row["result"] == "scored")
+                y.append(float(row["next_goal"]) <= horizon if horizon > 0.0 else row["result"] == "scored")
     if not seeds:
         raise SystemExit(f"no shots with features in {', '.join(paths)} (made with --outcomes-csv?)")
     return np.array(seeds), np.array(w), np.array(d), np.array(y)

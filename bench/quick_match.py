@@ -437,7 +437,7 @@ def main():
         rows = []
         for r in results:
             st, gf, ga = r["stats"], r["score"]["yellow"], r["score"]["blue"]
-            rows.append([r["selector"], r["seed"], gf, ga, f"{(gf - ga) * 600 / r['duration']:+.1f}",
+            rows.append([r["selector"], r["seed"], gf, ga, f"{per_10_min(r):+.1f}",
                          st.passes["yellow"], st.passes_completed["yellow"], st.shots["yellow"], st.shots["blue"],
                          f"{st.possession['yellow']:.0%}", f"{st.possession['blue']:.0%}", f"{r['wall']:.0f}"])
     totals = selector_totals(results, sels)

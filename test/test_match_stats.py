@@ -121,6 +121,7 @@ def test_flight_measures_the_ball_from_leaving_the_robot_to_the_next_touch():
     # a ball that did not move has no direction
     assert math.isnan(flight(t, np.zeros((8, 2)), {"yellow": far, "blue": far}, ts, 0)[2])
 
+
 def test_next_goal_counts_only_a_goal_that_comes_before_the_other_teams():
     from cmsoccer_sim.match_stats import next_goal
     assert next_goal(10.0, [12.5, 40.0], [30.0]) == pytest.approx(2.5)
