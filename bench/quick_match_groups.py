@@ -1,13 +1,17 @@
 """Quick-match runs side by side: one group of bars per condition, one bar per selector.
 
     python bench/quick_match_groups.py --group "no kicker" A.txt B.txt --group "kicker" C.txt D.txt
-                                       [--png docs/img/bench_quick_match_kick.png] [--title TEXT]
+                                       [--baseline "no kicker"] [--png docs/img/bench_quick_match_kick.png]
+                                       [--title TEXT]
 
 Each group is the saved output of one or more bench/quick_match.py runs played
 under one condition (as --from-output reads them). Prints, per group and
 selector, the matches, goals and mean goal difference per 10 minutes with its
 standard error, and the paper's selection minus always-shoot on the seeds that
 both played (paired by seed); --png draws the bars with the +3 target line.
+--baseline LABEL also prints every other group's selectors minus each of that
+group's selectors, paired by seed (a seed's match is reproducible, so a
+condition played on seeds the defaults already played needs no new baseline run).
 """
 from __future__ import annotations
 
@@ -31,19 +35,43 @@ def summarise(results: list) -> tuple[list, tuple | None]:
     return rows, paired
 
 
+def paired_against(results: list, baseline: list) -> list:
+    """[(selector, baseline selector, n, mean, se)]: each selector of `results` minus each of
+    `baseline`'s, goal difference per 10 minutes, on the seeds both played (pairs of one seed left out)."""
+    def by_seed(rs):
+        out: dict = {}
+        for r in rs:
+            out.setdefault(r["selector"], {})[r["seed"]] = r
+        return out
+
+    ours, base = by_seed(results), by_seed(baseline)
+    out = []
+    for sel, mine in ours.items():
+        for bsel, theirs in base.items():
+            seeds = sorted(set(mine) & set(theirs))
+            if len(seeds) > 1:
+                m, se = mean_se(per_10_min(mine[s]) - per_10_min(theirs[s]) for s in seeds)
+                out.append((sel, bsel, len(seeds), m, se))
+    return out
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--group", nargs="+", action="append", required=True, metavar=("LABEL", "FILE"),
                     help="a label, then the saved quick_match outputs played under it")
+    ap.add_argument("--baseline", default="", metavar="LABEL", help="pair every other group with this one, by seed")
     ap.add_argument("--png", default="")
     ap.add_argument("--title", default="quick matches, goal difference per 10 min (mean +- s.e.)")
     a = ap.parse_args()
-    groups = []
+    groups, played = [], {}
     for label, *files in a.group:
         if not files:
             ap.error(f"--group {label!r} names no files")
         _, results, _ = rows_from_output(files)
+        played[label] = results
         groups.append((label, *summarise(results)))
+    if a.baseline and a.baseline not in played:
+        ap.error(f"--baseline {a.baseline!r} is not a --group label")
     out = []
     for label, rows, paired in groups:
         for sel, n, gf, ga, m, se in rows:
@@ -51,6 +79,9 @@ def main() -> None:
         if paired:
             n, m, se = paired
             out.append([label, "paper - always_shoot (paired)", n, "", "", f"{m:+.2f} +- {se:.2f}"])
+        if a.baseline and label != a.baseline:
+            for sel, bsel, n, m, se in paired_against(played[label], played[a.baseline]):
+                out.append([label, f"{sel} - {a.baseline} {bsel} (paired)", n, "", "", f"{m:+.2f} +- {se:.2f}"])
     print(table(["condition", "selector", "matches", "goals for", "against", "diff / 10 min"], out))
     if a.png:
         plt = pyplot()

@@ -29,3 +29,13 @@ def test_totals_and_the_paired_difference_use_only_seeds_both_played():
 def test_no_pairing_without_both_selectors():
     rows, paired = qg.summarise([match("paper", 1, 1, 0), match("paper", 2, 0, 0)])
     assert paired is None and rows[0][1] == 2
+
+
+def test_a_condition_paired_with_a_baseline_by_seed():
+    cond = [match("paper", 1, 3, 1), match("paper", 2, 1, 1), match("paper", 7, 4, 0)]
+    base = [match("paper", 1, 1, 1), match("paper", 2, 2, 0), match("always_shoot", 1, 0, 0),
+            match("always_shoot", 3, 2, 2)]
+    rows = {(s, b): (n, m, se) for s, b, n, m, se in qg.paired_against(cond, base)}
+    n, m, se = rows[("paper", "paper")]                  # seeds 1 and 2: (4 - 0), (0 - 4)
+    assert (n, m) == (2, pytest.approx(0.0)) and se == pytest.approx(4.0)
+    assert ("paper", "always_shoot") not in rows         # one seed in common: no pair
