@@ -76,6 +76,28 @@ def read_passes(paths):
     return np.array(seeds), len(matches), np.array(pr), np.array(res), feats
 
 
+def goal_within(paths, horizon: float) -> list:
+    """[(group, actions, followed by our goal within `horizon` s)] over the CSVs' actions, per
+    selector: the shots, the passes, the passes forward and back (by `back`) and by length band."""
+    groups: dict = {}
+    for path in paths:
+        with open(path, newline="") as f:
+            for row in csv.DictReader(f):
+                if "next_goal" not in row:
+                    raise SystemExit(f"{path} has no next_goal column (made before 6c3abd4)")
+                hit = float(row["next_goal"]) <= horizon
+                names = [row["action"]]
+                if row["action"] == "pass":
+                    names.append("pass back" if float(row["back"]) > 0.0 else "pass forward")
+                    edges = FEATURES["length"][1]
+                    band = [(lo, hi) for lo, hi in zip(edges, edges[1:]) if lo <= float(row["length"]) < hi]
+                    names += [f"pass {lo:g}-{hi:g} m" for lo, hi in band]
+                for name in (f"{row['selector']}: {n}" for n in names):
+                    n, k = groups.get(name, (0, 0))
+                    groups[name] = (n + 1, k + hit)
+    return [(name, n, k) for name, (n, k) in groups.items()]
+
+
 def print_flight(length_bands, feats, res) -> None:
     """What the ball did after it left the passer, by pass length (CSVs made since flight was recorded);
     length_bands: (label, mask) of the passes, as the feature table's."""
@@ -182,7 +204,14 @@ def main():
     ap.add_argument("--params", nargs="*", default=[], help="pr_pass parameters k=v to score on these passes "
                     "(e.g. the --prob line of a fit made on other matches)")
     ap.add_argument("--fit-png", default="", help="pr_pass fitted against outcomes (e.g. docs/img/bench_pr_pass_fit.png)")
+    ap.add_argument("--horizon", type=float, default=0.0, metavar="H",
+                    help="also print how often our goal came within H s of each action's release")
     a = ap.parse_args()
+    if a.horizon > 0.0:
+        rows = sorted(goal_within(a.csv, a.horizon))
+        print(f"followed by our goal within {a.horizon:g} s\n")
+        print(table(["actions", "n", "followed by our goal", "share"], [[g, n, k, f"{k / n:.3f}"] for g, n, k in rows]))
+        print()
     seeds, matches, pr, res, feats = read_passes(a.csv)
     got, kept = res == "received", np.isin(res, ("received", "team-mate"))
     lost = res == "lost"
