@@ -15,8 +15,8 @@ import numpy as np
 from cmsoccer_msgs_py.field import (GOAL_WIDTH, HALF_LENGTH, HALF_WIDTH, ROBOT_RADIUS, attack_sign,
                                     goal_attacked_by, goal_defended_by)
 
-GOALIE, ACTIVE, RECEIVER, DEFENDER, SUPPORT, PRESSER, STRIKER = (
-    "goalie", "active", "receiver", "defender", "support", "presser", "striker")
+GOALIE, ACTIVE, RECEIVER, DEFENDER, SUPPORT, PRESSER = (
+    "goalie", "active", "receiver", "defender", "support", "presser")
 MARGIN = ROBOT_RADIUS + 0.03
 
 
@@ -25,14 +25,14 @@ def _clamp(x: float, y: float) -> tuple[float, float]:
             max(-HALF_WIDTH + MARGIN, min(HALF_WIDTH - MARGIN, y)))
 
 
-def goalie_target(ball, team: str, path=None, depth: float = ROBOT_RADIUS + 0.02) -> tuple[float, float, float]:
-    """On our goal line (its centre `depth` m in front of it), at the ball's y clamped to the
-    mouth, facing along the line (a differential-drive keeper moves fastest along its heading).
-    With the ball's predicted path ((K, 2) positions), the y where it first crosses the keeper's
-    line instead, if it does."""
+def goalie_target(ball, team: str, path=None) -> tuple[float, float, float]:
+    """On our goal line, at the ball's y clamped to the mouth, facing along the line
+    (a differential-drive keeper moves fastest along its heading). With the ball's
+    predicted path ((K, 2) positions), the y where it first crosses the keeper's line
+    instead, if it does."""
     g = goal_defended_by(team)
     s = attack_sign(team)
-    x = g.x + s * depth
+    x = g.x + s * (ROBOT_RADIUS + 0.02)
     y = ball[1]
     if path is not None and len(path):
         ahead = np.flatnonzero(s * (np.asarray(path)[:, 0] - x) <= 0.0)
@@ -65,19 +65,6 @@ def support_target(ball, team: str, k: int = 0) -> tuple[float, float, float]:
     x = max(-0.2 * HALF_LENGTH, min(0.8 * HALF_LENGTH, s * x)) * s
     x, y = _clamp(x, side * (0.35 + 0.2 * k))
     gx, gy = goal_attacked_by(team).centre
-    return (x, y, math.atan2(gy - y, gx - x))
-
-
-def striker_target(ball, team: str, depth: float = 0.3, post: float = 0.2,
-                   ahead: float = 0.5) -> tuple[float, float, float]:
-    """Waiting for a pass in front of their goal: `depth` m out from their goal line (or
-    `ahead` m in front of the ball, if that is nearer the ball), `post` m off the centre
-    line on the far side from the ball, facing their goal centre."""
-    s = attack_sign(team)
-    gx, gy = goal_attacked_by(team).centre
-    x = s * min(s * ball[0] + ahead, HALF_LENGTH - depth)
-    side = -1.0 if ball[1] >= 0 else 1.0
-    x, y = _clamp(x, side * post)
     return (x, y, math.atan2(gy - y, gx - x))
 
 

@@ -41,7 +41,7 @@ from cmsoccer_control.motion import TimeWeights, intercept, time_estimate
 from cmsoccer_control.team_play import (Candidate, HysteresisSelector, ProbabilityParams,
                                         enumerate_candidates, pass_direction, select_always_shoot,
                                         select_pass_nearest, shoot_direction)
-from cmsoccer_msgs_py.field import ROBOT_RADIUS, goal_attacked_by, goal_defended_by
+from cmsoccer_msgs_py.field import goal_attacked_by, goal_defended_by
 
 DT = 1.0 / 30.0
 SELECTORS = ("paper", "always_shoot", "pass_nearest")
@@ -58,13 +58,10 @@ class TeamParams:
     pass_lead: float = 0.05
     horizon: float = 2.0
     pressers: int = 2
-    strikers: int = 0
     clear_radius: float = 0.5
     area_depth: float = 0.25
     area_half_width: float = 0.45
     goalie_predict: bool = True
-    goalie_depth: float = ROBOT_RADIUS + 0.02
-    goalie_clear_half_width: float = 0.45
     shoot_at_meeting: bool = False
 
     def __post_init__(self) -> None:
@@ -129,8 +126,6 @@ def _slots(n: int, ball, path, opponents, goal, params: TeamParams, clear: Optio
         th = shoot_direction(ball, goal, opponents).theta_star if clear is None else clear
         for _ in range(min(params.pressers, n)):
             slots.append((roles.PRESSER, _with_heading(path, th)))
-    for _ in range(min(params.strikers, n - len(slots))):
-        slots.append((roles.STRIKER, roles.striker_target(ball, params.team)))
     k = 0
     while len(slots) < n:
         if not any(r == roles.DEFENDER for r, _ in slots):
@@ -238,12 +233,11 @@ def plan_frame(poses: Mapping[int, Sequence[float]], path: np.ndarray, opponents
                 poses[receiver][1] + params.pass_lead * math.sin(th))
         targets[receiver] = _area(roles.receiver_target(poses[receiver][:2], lead, params.team), params)
     for i in assigned:
-        if assigned[i] == roles.GOALIE and in_area and abs(ball[1]) <= params.goalie_clear_half_width:
+        if assigned[i] == roles.GOALIE and in_area:
             th = clearing_direction(ball, params.team, math.inf)
             targets[i] = _with_heading(path, th)
         elif assigned[i] == roles.GOALIE:
-            targets[i] = roles.goalie_target(ball, params.team, path if params.goalie_predict else None,
-                                             depth=params.goalie_depth)
+            targets[i] = roles.goalie_target(ball, params.team, path if params.goalie_predict else None)
     rest = sorted(i for i in poses if i not in assigned)
     slots = _slots(len(rest), ball, path, opponents, goal, params, clear, in_area)
     for i, (role, target) in zip(rest, _assign(rest, poses, slots)):

@@ -142,24 +142,3 @@ def test_pass_back_penalty():
     assert ahead == pytest.approx(pr_pass((0.0, 0.0), (0.5, 0.3), [], 1.0, prm))   # no penalty forward
     assert pr_pass((0.0, 0.0), (-0.5, 0.3), [], 1.0, off, goal) == pytest.approx(
         pr_pass((0.0, 0.0), (-0.5, 0.3), [], 1.0, off))                  # scale 0: off
-
-
-def test_striker_waits_in_front_of_their_goal_on_the_far_side():
-    """Tried on 18 Dec and reverted (README): a striker slot after the pressers."""
-    p = plan(still_path(0.7, 0.2), team_plan.TeamParams(strikers=1))
-    s = [i for i, r in p.roles.items() if r == roles.STRIKER]
-    assert len(s) == 1
-    x, y, th = p.targets[s[0]]
-    assert x == pytest.approx(HALF_LENGTH - 0.3) and y == pytest.approx(-0.2)   # far side from the ball
-    assert th == pytest.approx(math.atan2(0.2, 0.3))                              # facing their goal centre
-    assert roles.striker_target((-0.6, -0.1), "yellow")[:2] == pytest.approx((-0.1, 0.2))   # 0.5 m ahead
-
-
-def test_goalie_depth_and_its_clearing_strip():
-    """Tried on 18 Dec and reverted (README): a keeper nearer its line that, in the defense area
-    beside the goal mouth, holds the post instead of clearing."""
-    assert roles.goalie_target((0.0, 0.0), "yellow", depth=0.045)[0] == pytest.approx(-HALF_LENGTH + 0.045)
-    ball = (-HALF_LENGTH + 0.1, 0.35)    # in the area, beside the mouth
-    assert isinstance(plan(still_path(*ball)).targets[0], np.ndarray)             # default: it clears
-    held = plan(still_path(*ball), team_plan.TeamParams(goalie_clear_half_width=0.25)).targets[0]
-    assert not isinstance(held, np.ndarray) and held[1] < GOAL_WIDTH / 2           # it holds the post
