@@ -82,9 +82,10 @@ def goal_within(paths, horizon: float) -> list:
     groups: dict = {}
     for path in paths:
         with open(path, newline="") as f:
-            for row in csv.DictReader(f):
-                if "next_goal" not in row:
-                    raise SystemExit(f"{path} has no next_goal column (made before 6c3abd4)")
+            reader = csv.DictReader(f)
+            if "next_goal" not in (reader.fieldnames or ()):
+                raise SystemExit(f"{path} has no next_goal column (made before 6c3abd4)")
+            for row in reader:
                 hit = float(row["next_goal"]) <= horizon
                 names = [row["action"]]
                 if row["action"] == "pass":

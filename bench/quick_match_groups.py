@@ -10,8 +10,9 @@ selector, the matches, goals and mean goal difference per 10 minutes with its
 standard error, and the paper's selection minus always-shoot on the seeds that
 both played (paired by seed); --png draws the bars with the +3 target line.
 --baseline LABEL also prints every other group's selectors minus each of that
-group's selectors, paired by seed (a seed's match is reproducible, so a
-condition played on seeds the defaults already played needs no new baseline run).
+group's selectors, paired by seed (a seed's match is reproducible while the play
+is unchanged, so a condition played on seeds the defaults already played needs
+no new baseline run; across a change of play the pairing is by seed only).
 """
 from __future__ import annotations
 
@@ -26,33 +27,33 @@ def summarise(results: list) -> tuple[list, tuple | None]:
     """[(selector, n, goals for, against, mean, se)] and the paired paper - always_shoot (n, mean, se)."""
     sels = list(dict.fromkeys(r["selector"] for r in results))
     rows = [(t["selector"], t["n"], t["gf"], t["ga"], t["mean"], t["se"]) for t in selector_totals(results, sels)]
-    by = {sel: {r["seed"]: r for r in results if r["selector"] == sel} for sel in sels}
-    both = sorted(set(by.get("paper", {})) & set(by.get("always_shoot", {})))
-    paired = None
-    if len(both) > 1:
-        m, se = mean_se(per_10_min(by["paper"][s]) - per_10_min(by["always_shoot"][s]) for s in both)
-        paired = (len(both), m, se)
-    return rows, paired
+    by = by_seed(results)
+    return rows, paired_difference(by.get("paper", {}), by.get("always_shoot", {}))
+
+
+def by_seed(results: list) -> dict:
+    """selector -> {seed: result}."""
+    out: dict = {}
+    for r in results:
+        out.setdefault(r["selector"], {})[r["seed"]] = r
+    return out
+
+
+def paired_difference(a: dict, b: dict) -> tuple | None:
+    """(n, mean, se) of a's goal difference per 10 minutes minus b's on the seeds both played
+    ({seed: result} each); None with fewer than two such seeds."""
+    seeds = sorted(set(a) & set(b))
+    if len(seeds) < 2:
+        return None
+    return (len(seeds), *mean_se(per_10_min(a[s]) - per_10_min(b[s]) for s in seeds))
 
 
 def paired_against(results: list, baseline: list) -> list:
     """[(selector, baseline selector, n, mean, se)]: each selector of `results` minus each of
     `baseline`'s, goal difference per 10 minutes, on the seeds both played (pairs of one seed left out)."""
-    def by_seed(rs):
-        out: dict = {}
-        for r in rs:
-            out.setdefault(r["selector"], {})[r["seed"]] = r
-        return out
-
     ours, base = by_seed(results), by_seed(baseline)
-    out = []
-    for sel, mine in ours.items():
-        for bsel, theirs in base.items():
-            seeds = sorted(set(mine) & set(theirs))
-            if len(seeds) > 1:
-                m, se = mean_se(per_10_min(mine[s]) - per_10_min(theirs[s]) for s in seeds)
-                out.append((sel, bsel, len(seeds), m, se))
-    return out
+    return [(sel, bsel, *d) for sel, mine in ours.items() for bsel, theirs in base.items()
+            if (d := paired_difference(mine, theirs)) is not None]
 
 
 def main() -> None:
