@@ -5,7 +5,7 @@ set -euo pipefail
 usage() {
   cat <<'USAGE'
 usage: ./launch.sh [--duration S] [--seed N] [--clock realtime|lockstep] [--opponent POLICY]
-                   [--selector S] [--no-record] [--bags DIR] [--logs DIR] [--keep-going]
+                   [--selector S] [--team NAME:=VALUE ...] [--no-record] [--bags DIR] [--logs DIR] [--keep-going]
                    [--sched none|nice|rt] [--preset ideal|realistic] [--help]
 
 Starts every node of the graph as its own process (logs per node under
@@ -19,6 +19,8 @@ written NUL-separated to <run folder>/<node>.cmd (to restart one by hand).
   --clock MODE    realtime (default) or lockstep (as fast as the graph allows)
   --opponent P    none, static, goalie, defenders, chaser, mix (default)
   --selector S    team action selection: paper (default), always_shoot, pass_nearest
+  --team N:=V     set the team node's parameter N to V over config/team.yaml
+                  (repeatable; e.g. --team pressers:=3)
   --no-record     do not write a bag
   --bags DIR      folder for the bag (default bags/)
   --logs DIR      parent of the run folder (default runs/)
@@ -39,6 +41,7 @@ USAGE
 }
 
 DURATION=60 SEED=1 CLOCK=realtime OPPONENT=mix RECORD=1 SELECTOR=paper BAGS="" LOGS="" KEEP_GOING=0 SCHED="" PRESET=""
+TEAM_PARAMS=()
 while [ $# -gt 0 ]; do
   case "$1" in
     --duration) DURATION="$2"; shift 2 ;;
@@ -46,6 +49,12 @@ while [ $# -gt 0 ]; do
     --clock) CLOCK="$2"; shift 2 ;;
     --opponent) OPPONENT="$2"; shift 2 ;;
     --selector) SELECTOR="$2"; shift 2 ;;
+    --team)
+      case "${2:-}" in
+        [a-z_]*:=?*) TEAM_PARAMS+=(-p "$2") ;;
+        *) echo "launch.sh: --team takes NAME:=VALUE (a team node parameter), got '${2:-}'" >&2; exit 2 ;;
+      esac
+      shift 2 ;;
     --no-record) RECORD=0; shift ;;
     --bags) BAGS="$2"; shift 2 ;;
     --logs) LOGS="$2"; shift 2 ;;
@@ -191,7 +200,8 @@ for i in 0 1 2 3 4; do
   start "motion_controller_$i" cmsoccer_control.motion_controller_node --params-file config/motion_controller.yaml \
     "${ST[@]}" -r __ns:=/yellow/robot_$i -p robot_id:=$i
 done
-start team cmsoccer_control.team_node --params-file config/team.yaml "${ST[@]}" -p selector:="$SELECTOR"
+start team cmsoccer_control.team_node --params-file config/team.yaml "${ST[@]}" -p selector:="$SELECTOR" \
+  ${TEAM_PARAMS[@]+"${TEAM_PARAMS[@]}"}
 start radio_bridge cmsoccer_control.radio_bridge_node --params-file config/radio_bridge.yaml "${ST[@]}"
 sleep 2 & wait $!  # `wait` returns at once on a signal (a foreground sleep would delay the trap)
 start sim cmsoccer_sim.sim_node --params-file config/sim.yaml \

@@ -1,6 +1,7 @@
 """Matches against the default scripted opponent: the paper's selection and two simpler selectors.
 
     python bench/match.py [--minutes 10] [--seed 1] [--selectors paper,always_shoot,pass_nearest]
+                          [--team k=v ...]
 
 Each selector plays one lockstep match of the whole graph (./launch.sh, separate
 processes, recorded), in the same run and with the same seed; the report
@@ -8,6 +9,8 @@ module reads each bag. Prints goals for and against, goal difference per 10
 minutes, passes attempted and completed, shots, possession and lockstep
 timeouts (and start waits: frames of the opening kickoff missed before the
 radio's first packet, while the graph connects); writes docs/img/bench_match.png.
+--team sets team node parameters for every selector's match (launch.sh --team k:=v),
+as bench/quick_match.py's --team does for its matches, e.g. --team pressers=3.
 """
 from __future__ import annotations
 
@@ -21,9 +24,24 @@ from common import ROOT, IMG, progress, pyplot, table  # noqa: I001
 from cmsoccer_sim import report
 
 
-def play(selector: str, seconds: float, seed: int) -> dict:
+def team_args(overrides: list[str], known: set[str]) -> list[str]:
+    """--team k=v ... as launch.sh arguments (--team k:=v ...); SystemExit naming a key the
+    team node does not declare (the node would ignore it) or a pair without '='."""
+    out = []
+    for kv in overrides:
+        k, eq, v = kv.partition("=")
+        if not eq or not v:
+            raise SystemExit(f"--team takes k=v, got {kv!r}")
+        if k not in known or k == "selector":
+            raise SystemExit(f"--team {k}: not a team node parameter (selector: use --selectors); "
+                             f"known {sorted(known - {'selector'})}")
+        out += ["--team", f"{k}:={v}"]
+    return out
+
+
+def play(selector: str, seconds: float, seed: int, extra: list[str] = ()) -> dict:
     cmd = [str(ROOT / "launch.sh"), "--clock", "lockstep", "--duration", str(seconds), "--seed", str(seed),
-           "--selector", selector]
+           "--selector", selector, *extra]
     progress(f"{selector}: {' '.join(cmd[1:])}")
     t0 = time.monotonic()
     out = subprocess.run(cmd, capture_output=True, text=True)
@@ -44,8 +62,11 @@ def main():
     ap.add_argument("--minutes", type=float, default=10.0)
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--selectors", default="paper,always_shoot,pass_nearest")
+    ap.add_argument("--team", nargs="*", default=[], help="team node parameters k=v for every match")
     a = ap.parse_args()
-    results = [play(sel, a.minutes * 60, a.seed) for sel in a.selectors.split(",")]
+    from cmsoccer_control.team_node import PARAMS  # rclpy: the venv's, as launch.sh's
+    extra = team_args(a.team, {p.name for p in PARAMS})
+    results = [play(sel, a.minutes * 60, a.seed, extra) for sel in a.selectors.split(",")]
     rows = []
     for s in results:
         gf, ga = s["score"]["yellow"], s["score"]["blue"]
@@ -54,7 +75,8 @@ def main():
                      s["shots"]["yellow"], s["shots"]["blue"], f"{s['possession']['yellow']:.0%}",
                      f"{s['possession']['blue']:.0%}", s["lockstep_timeouts"],
                      s.get("lockstep_start_waits", 0), f"{s['wall_s']:.0f}"])
-    print(f"\n{a.minutes:g} sim minutes per selector, lockstep, seed {a.seed}, opponent 'mix'\n")
+    team = f", team {' '.join(a.team)}" if a.team else ""
+    print(f"\n{a.minutes:g} sim minutes per selector, lockstep, seed {a.seed}, opponent 'mix'{team}\n")
     print(table(["selector", "goals for", "against", "diff / 10 min", "passes", "completed", "shots",
                  "shots against", "possession", "opp. possession", "lockstep timeouts", "start waits", "wall s"], rows))
     plt = pyplot()
@@ -65,7 +87,7 @@ def main():
     ax.bar([i + 0.2 for i in x], [s["score"]["blue"] for s in results], 0.4, label="goals against", color="royalblue")
     ax.set_xticks(list(x), names)
     ax.set_ylabel("goals")
-    ax.set_title(f"{a.minutes:g} sim minutes against the scripted 'mix' opponent (seed {a.seed})")
+    ax.set_title(f"{a.minutes:g} sim minutes against the scripted 'mix' opponent (seed {a.seed}){team}")
     ax.legend()
     fig.tight_layout()
     fig.savefig(IMG / "bench_match.png", dpi=110)

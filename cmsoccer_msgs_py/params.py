@@ -74,6 +74,15 @@ def declare_all(node, params: list[Param]) -> SimpleNamespace:
     return SimpleNamespace(**out)
 
 
+def unknown_overrides(node) -> list[str]:
+    """Names given to the node (`-p name:=value`, a params file) that it did not declare.
+
+    rclpy keeps such an override and ignores it, so a misspelt name (`-p presers:=3`)
+    would silently leave the default in effect. The runner logs an error naming them.
+    """
+    return sorted(n for n in getattr(node, "_parameter_overrides", {}) if not node.has_parameter(n))
+
+
 def defaults(params: list[Param]) -> dict:
     return {p.name: p.default for p in params}
 

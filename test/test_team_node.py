@@ -70,3 +70,16 @@ def test_node_defaults_are_the_pure_team_defaults():
     for f in ("selector", "goalie_id", "pass_lead", "horizon", "pressers", "clear_radius", "area_depth",
               "area_half_width", "goalie_predict", "shoot_at_meeting"):
         assert defaults[f] == getattr(tp, f), f
+
+
+def test_a_misspelt_parameter_is_named_not_silently_ignored(ros_context):
+    """rclpy keeps an override the node never declares and ignores it (`-p presers:=3`);
+    unknown_overrides names it, so the shared runner can log an error."""
+    from cmsoccer_msgs_py.params import unknown_overrides
+    team = TeamNode(context=ros_context, parameter_overrides=[
+        Parameter("use_sim_time", value=True), Parameter("pressers", value=3), Parameter("presers", value=3)])
+    try:
+        assert team.get_parameter("pressers").value == 3
+        assert unknown_overrides(team) == ["presers"]
+    finally:
+        team.destroy_node()

@@ -1,0 +1,33 @@
+"""bench/match.py: --team k=v reaches launch.sh as --team k:=v; a name the team node does
+not declare is refused before any match starts, and so is one without '=' (launch.sh too)."""
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "bench"))
+
+import match  # noqa: E402
+
+from cmsoccer_control.team_node import PARAMS  # noqa: E402
+
+KNOWN = {p.name for p in PARAMS}
+
+
+def test_team_overrides_become_launch_arguments():
+    assert match.team_args(["pressers=3", "clear_radius=0.7"], KNOWN) == [
+        "--team", "pressers:=3", "--team", "clear_radius:=0.7"]
+    assert match.team_args([], KNOWN) == []
+
+
+@pytest.mark.parametrize("bad", ["presers=3", "selector=paper", "pressers", "pressers="])
+def test_a_bad_override_is_refused(bad):
+    with pytest.raises(SystemExit, match="--team"):
+        match.team_args([bad], KNOWN)
+
+
+def test_launch_refuses_a_team_argument_without_a_value():
+    out = subprocess.run([str(ROOT / "launch.sh"), "--team", "pressers"], capture_output=True, text=True)
+    assert out.returncode == 2 and "NAME:=VALUE" in out.stderr
