@@ -57,6 +57,21 @@ def play(selector: str, seconds: float, seed: int, extra: list[str] = ()) -> dic
     return s
 
 
+def chart(results: list[dict], title: str) -> None:
+    """Goals for and against per selector, as docs/img/bench_match.png."""
+    plt = pyplot()
+    fig, ax = plt.subplots(figsize=(7, 3.5))
+    x = range(len(results))
+    ax.bar([i - 0.2 for i in x], [s["score"]["yellow"] for s in results], 0.4, label="goals for", color="goldenrod")
+    ax.bar([i + 0.2 for i in x], [s["score"]["blue"] for s in results], 0.4, label="goals against", color="royalblue")
+    ax.set_xticks(list(x), [s["selector"] for s in results])
+    ax.set_ylabel("goals")
+    ax.set_title(title)
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(IMG / "bench_match.png", dpi=110)
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--minutes", type=float, default=10.0)
@@ -79,18 +94,8 @@ def main():
     print(f"\n{a.minutes:g} sim minutes per selector, lockstep, seed {a.seed}, opponent 'mix'{team}\n")
     print(table(["selector", "goals for", "against", "diff / 10 min", "passes", "completed", "shots",
                  "shots against", "possession", "opp. possession", "lockstep timeouts", "start waits", "wall s"], rows))
-    plt = pyplot()
-    fig, ax = plt.subplots(figsize=(7, 3.5))
-    names = [s["selector"] for s in results]
-    x = range(len(names))
-    ax.bar([i - 0.2 for i in x], [s["score"]["yellow"] for s in results], 0.4, label="goals for", color="goldenrod")
-    ax.bar([i + 0.2 for i in x], [s["score"]["blue"] for s in results], 0.4, label="goals against", color="royalblue")
-    ax.set_xticks(list(x), names)
-    ax.set_ylabel("goals")
-    ax.set_title(f"{a.minutes:g} sim minutes against the scripted 'mix' opponent (seed {a.seed}){team}")
-    ax.legend()
-    fig.tight_layout()
-    fig.savefig(IMG / "bench_match.png", dpi=110)
+    chart(results, f"{a.minutes:g} sim minutes against the scripted 'mix' opponent (seed {a.seed})"
+          + (f"\nteam {' '.join(a.team)}" if a.team else ""))
     progress(f"wrote {IMG / 'bench_match.png'}")
 
 
