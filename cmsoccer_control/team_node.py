@@ -51,7 +51,7 @@ PARAMS = [
     Param("weights_file", "", "T_hat weights YAML ('' = share/cmsoccer/config/motion_weights.yaml)"),
     Param("ball_timeout", 0.5, "s without /ball/state before the team falls back to formation", 0.05, 60.0),
     Param("horizon", 2.0, "horizon of the intercept search over the ball's prediction, s", 0.1, 10.0),
-    Param("pressers", 2, "robots besides the active one that also go for the ball (beyond the paper)", 0, 3),
+    Param("pressers", 3, "robots besides the active one that also go for the ball (beyond the paper)", 0, 3),
     Param("clear_radius", 0.5, "within this distance of our goal centre the ball is pushed straight away from "
           "our goal, m (0 = off)", 0.0, 3.0),
     Param("area_depth", 0.25, "depth of our defense area, m: a ball in it is the goalie's, field players keep "

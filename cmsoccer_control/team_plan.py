@@ -57,7 +57,7 @@ class TeamParams:
     goalie_id: int = 0
     pass_lead: float = 0.05
     horizon: float = 2.0
-    pressers: int = 2
+    pressers: int = 3
     clear_radius: float = 0.5
     area_depth: float = 0.25
     area_half_width: float = 0.45

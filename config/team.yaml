@@ -20,7 +20,7 @@
     # horizon of the intercept search over the ball's prediction, s [0.1, 10.0]
     horizon: 2.0
     # robots besides the active one that also go for the ball (beyond the paper) [0, 3]
-    pressers: 2
+    pressers: 3
     # within this distance of our goal centre the ball is pushed straight away from our goal, m (0 = off) [0.0, 3.0]
     clear_radius: 0.5
     # depth of our defense area, m: a ball in it is the goalie's, field players keep out (0 = off) [0.0, 1.0]

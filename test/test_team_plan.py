@@ -76,7 +76,7 @@ def test_roles_go_to_the_nearest_robots():
     # the ball deep in our half: the defender's place is near robot 2, not robot 1 (lower id)
     poses = dict(POSES)
     poses[4] = (0.5, 0.0, 0.0)                           # far: it will not be the defender
-    p = plan(still_path(-0.55, -0.5), team_plan.TeamParams(selector="always_shoot"), poses=poses)
+    p = plan(still_path(-0.55, -0.5), team_plan.TeamParams(selector="always_shoot", pressers=2), poses=poses)
     d = [i for i, r in p.roles.items() if r == roles.DEFENDER]
     assert len(d) == 1
     spot = roles.defender_target((-0.55, -0.5), "yellow")
