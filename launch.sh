@@ -20,7 +20,7 @@ written NUL-separated to <run folder>/<node>.cmd (to restart one by hand).
   --opponent P    none, static, goalie, defenders, chaser, mix (default)
   --selector S    team action selection: paper (default), always_shoot, pass_nearest
   --team N:=V     set the team node's parameter N to V over config/team.yaml
-                  (repeatable; e.g. --team pressers:=3)
+                  (repeatable; e.g. --team pressers:=2; not selector: use --selector)
   --no-record     do not write a bag
   --bags DIR      folder for the bag (default bags/)
   --logs DIR      parent of the run folder (default runs/)
@@ -51,7 +51,8 @@ while [ $# -gt 0 ]; do
     --selector) SELECTOR="$2"; shift 2 ;;
     --team)
       case "${2:-}" in
-        [a-z_]*:=?*) TEAM_PARAMS+=(-p "$2") ;;
+        selector:=*) echo "launch.sh: --team selector:=...: use --selector" >&2; exit 2 ;;
+        [a-z_]*:=[!=]*) TEAM_PARAMS+=(-p "$2") ;;
         *) echo "launch.sh: --team takes NAME:=VALUE (a team node parameter), got '${2:-}'" >&2; exit 2 ;;
       esac
       shift 2 ;;

@@ -10,7 +10,8 @@ minutes, passes attempted and completed, shots, possession and lockstep
 timeouts (and start waits: frames of the opening kickoff missed before the
 radio's first packet, while the graph connects); writes docs/img/bench_match.png.
 --team sets team node parameters for every selector's match (launch.sh --team k:=v),
-as bench/quick_match.py's --team does for its matches, e.g. --team pressers=3.
+as bench/quick_match.py's --team does for its matches, e.g. --team pressers=2 (the
+two-pressers team of the figures before 19 Dec).
 """
 from __future__ import annotations
 
@@ -26,15 +27,16 @@ from cmsoccer_sim import report
 
 def team_args(overrides: list[str], known: set[str]) -> list[str]:
     """--team k=v ... as launch.sh arguments (--team k:=v ...); SystemExit naming a key the
-    team node does not declare (the node would ignore it) or a pair without '='."""
+    team node does not declare (the node would ignore it), `selector` (--selectors) or `team`
+    (the graph plays yellow), or a pair without a value."""
     out = []
     for kv in overrides:
         k, eq, v = kv.partition("=")
-        if not eq or not v:
+        if not eq or not v or v.startswith("="):
             raise SystemExit(f"--team takes k=v, got {kv!r}")
-        if k not in known or k == "selector":
-            raise SystemExit(f"--team {k}: not a team node parameter (selector: use --selectors); "
-                             f"known {sorted(known - {'selector'})}")
+        if k not in known - {"selector", "team"}:
+            raise SystemExit(f"--team {k}: not a team node parameter that may be set here (selector: use "
+                             f"--selectors; team: the graph plays yellow); known {sorted(known - {'selector', 'team'})}")
         out += ["--team", f"{k}:={v}"]
     return out
 
@@ -77,7 +79,8 @@ def main():
     ap.add_argument("--minutes", type=float, default=10.0)
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--selectors", default="paper,always_shoot,pass_nearest")
-    ap.add_argument("--team", nargs="*", default=[], help="team node parameters k=v for every match")
+    ap.add_argument("--team", nargs="+", action="extend", default=[],
+                    help="team node parameters k=v for every match (repeatable)")
     a = ap.parse_args()
     from cmsoccer_control.team_node import PARAMS  # rclpy: the venv's, as launch.sh's
     extra = team_args(a.team, {p.name for p in PARAMS})

@@ -408,9 +408,10 @@ def main():
                     help="with --kick: every robot whose target is the ball's path kicks (the active robot, "
                          "the pressers, the goalie clearing), or the active robot alone (none while the ball "
                          "is in our defense area, where the active robot waits)")
-    ap.add_argument("--team", nargs="*", default=[], help="TeamParams overrides k=v")
-    ap.add_argument("--prob", nargs="*", default=[], help="ProbabilityParams overrides k=v")
-    ap.add_argument("--ctrl", nargs="*", default=[], help="ControlParams overrides k=v")
+    ap.add_argument("--team", nargs="+", action="extend", default=[], help="TeamParams overrides k=v (repeatable)")
+    ap.add_argument("--prob", nargs="+", action="extend", default=[],
+                    help="ProbabilityParams overrides k=v (repeatable)")
+    ap.add_argument("--ctrl", nargs="+", action="extend", default=[], help="ControlParams overrides k=v (repeatable)")
     a = ap.parse_args()
     if a.kick < 0.0:
         ap.error("--kick is a speed in m/s: 0 (no kicker) or more")

@@ -83,6 +83,16 @@ def unknown_overrides(node) -> list[str]:
     return sorted(n for n in getattr(node, "_parameter_overrides", {}) if not node.has_parameter(n))
 
 
+def log_unknown_overrides(node) -> list[str]:
+    """Log an error naming every unknown override (see unknown_overrides); the node runs on
+    with its defaults, as ROS would. Returns the names."""
+    unknown = unknown_overrides(node)
+    if unknown:
+        node.get_logger().error(f"unknown parameter(s) {', '.join(unknown)}: not declared by this node, "
+                                f"ignored (see --help)")
+    return unknown
+
+
 def defaults(params: list[Param]) -> dict:
     return {p.name: p.default for p in params}
 

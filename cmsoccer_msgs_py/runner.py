@@ -37,7 +37,7 @@ from rclpy.experimental import EventsExecutor
 from rclpy.signals import SignalHandlerOptions
 from rclpy.utilities import remove_ros_args
 
-from cmsoccer_msgs_py.params import unknown_overrides
+from cmsoccer_msgs_py.params import log_unknown_overrides
 
 
 def parse_help(prog: str, description: str, params, argv=None, extra_args=None):
@@ -77,10 +77,7 @@ def run(node_factory, prog: str, description: str, params, args=None, extra_args
     node = None
     try:
         node = node_factory(ns) if extra_args is not None else node_factory()
-        unknown = unknown_overrides(node)
-        if unknown:  # a misspelt -p name: say so, and run on with the defaults (as ROS would)
-            node.get_logger().error(f"unknown parameter(s) {', '.join(unknown)}: not declared by this node, "
-                                    f"ignored (see --help)")
+        log_unknown_overrides(node)  # a misspelt -p name: say so, and run on with the defaults
         _apply_sched(prog)
         done = getattr(node, "done", None)
         single = os.environ.get("CMSOCCER_EXECUTOR") == "single" or getattr(node, "needs_message_info", False)

@@ -22,12 +22,19 @@ def test_team_overrides_become_launch_arguments():
     assert match.team_args([], KNOWN) == []
 
 
-@pytest.mark.parametrize("bad", ["presers=3", "selector=paper", "pressers", "pressers="])
+@pytest.mark.parametrize("bad", ["presers=3", "selector=paper", "team=blue", "pressers", "pressers=",
+                                 "pressers==3"])
 def test_a_bad_override_is_refused(bad):
     with pytest.raises(SystemExit, match="--team"):
         match.team_args([bad], KNOWN)
 
 
-def test_launch_refuses_a_team_argument_without_a_value():
-    out = subprocess.run([str(ROOT / "launch.sh"), "--team", "pressers"], capture_output=True, text=True)
+@pytest.mark.parametrize("bad", ["pressers", "pressers:=", "pressers:==3"])
+def test_launch_refuses_a_team_argument_without_a_value(bad):
+    out = subprocess.run([str(ROOT / "launch.sh"), "--team", bad], capture_output=True, text=True)
     assert out.returncode == 2 and "NAME:=VALUE" in out.stderr
+
+
+def test_launch_refuses_the_selector_as_a_team_argument():
+    out = subprocess.run([str(ROOT / "launch.sh"), "--team", "selector:=always_shoot"], capture_output=True, text=True)
+    assert out.returncode == 2 and "--selector" in out.stderr

@@ -72,14 +72,15 @@ def test_node_defaults_are_the_pure_team_defaults():
         assert defaults[f] == getattr(tp, f), f
 
 
-def test_a_misspelt_parameter_is_named_not_silently_ignored(ros_context):
-    """rclpy keeps an override the node never declares and ignores it (`-p presers:=3`);
-    unknown_overrides names it, so the shared runner can log an error."""
-    from cmsoccer_msgs_py.params import unknown_overrides
+def test_a_misspelt_parameter_is_named_not_silently_ignored(ros_context, capfd):
+    """rclpy keeps an override the node never declares and ignores it (`-p presers:=2`);
+    the shared runner logs an error naming it (log_unknown_overrides) and the node runs on."""
+    from cmsoccer_msgs_py.params import log_unknown_overrides
     team = TeamNode(context=ros_context, parameter_overrides=[
-        Parameter("use_sim_time", value=True), Parameter("pressers", value=3), Parameter("presers", value=3)])
+        Parameter("use_sim_time", value=True), Parameter("pressers", value=2), Parameter("presers", value=1)])
     try:
-        assert team.get_parameter("pressers").value == 3
-        assert unknown_overrides(team) == ["presers"]
+        assert team.get_parameter("pressers").value == 2        # the declared one took effect
+        assert log_unknown_overrides(team) == ["presers"]
+        assert "unknown parameter(s) presers" in capfd.readouterr().err
     finally:
         team.destroy_node()

@@ -73,15 +73,18 @@ def test_every_robot_gets_one_target_and_the_active_one_the_ball_path():
 
 
 def test_roles_go_to_the_nearest_robots():
-    # the ball deep in our half: the defender's place is near robot 2, not robot 1 (lower id)
+    # the ball deep in our half, no pressers: of the three robots left after the active one, the
+    # nearest to the defender's place gets it (not the lowest id)
     poses = dict(POSES)
     poses[4] = (0.5, 0.0, 0.0)                           # far: it will not be the defender
-    p = plan(still_path(-0.55, -0.5), team_plan.TeamParams(selector="always_shoot", pressers=2), poses=poses)
+    poses[1] = (0.2, 0.5, 0.0)                           # the lowest id left, and far too
+    p = plan(still_path(-0.55, -0.5), team_plan.TeamParams(selector="always_shoot", pressers=0), poses=poses)
     d = [i for i, r in p.roles.items() if r == roles.DEFENDER]
     assert len(d) == 1
     spot = roles.defender_target((-0.55, -0.5), "yellow")
     others = [i for i, r in p.roles.items() if r in (roles.DEFENDER, roles.SUPPORT)]
     assert min(others, key=lambda i: math.dist(poses[i][:2], spot[:2])) == d[0]
+    assert len(others) == 3 and d[0] != min(others)      # by distance, not by id
 
 
 def test_presser_also_goes_for_the_ball():
