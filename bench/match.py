@@ -22,6 +22,7 @@ import time
 
 from common import ROOT, IMG, progress, pyplot, table  # noqa: I001
 
+from cmsoccer_control.team_node import PARAMS
 from cmsoccer_sim import report
 
 
@@ -82,7 +83,6 @@ def main():
     ap.add_argument("--team", nargs="+", action="extend", default=[],
                     help="team node parameters k=v for every match (repeatable)")
     a = ap.parse_args()
-    from cmsoccer_control.team_node import PARAMS  # rclpy: the venv's, as launch.sh's
     extra = team_args(a.team, {p.name for p in PARAMS})
     results = [play(sel, a.minutes * 60, a.seed, extra) for sel in a.selectors.split(",")]
     rows = []

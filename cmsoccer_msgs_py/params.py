@@ -74,19 +74,14 @@ def declare_all(node, params: list[Param]) -> SimpleNamespace:
     return SimpleNamespace(**out)
 
 
-def unknown_overrides(node) -> list[str]:
-    """Names given to the node (`-p name:=value`, a params file) that it did not declare.
-
-    rclpy keeps such an override and ignores it, so a misspelt name (`-p presers:=3`)
-    would silently leave the default in effect. The runner logs an error naming them.
-    """
-    return sorted(n for n in getattr(node, "_parameter_overrides", {}) if not node.has_parameter(n))
-
-
 def log_unknown_overrides(node) -> list[str]:
-    """Log an error naming every unknown override (see unknown_overrides); the node runs on
-    with its defaults, as ROS would. Returns the names."""
-    unknown = unknown_overrides(node)
+    """Log an error naming every parameter given to the node (`-p name:=value`, a params file)
+    that it did not declare, and return their names.
+
+    rclpy keeps such an override and ignores it, so a misspelt name (`-p presers:=2`) would
+    silently leave the default in effect; the node runs on with its defaults, as ROS would.
+    """
+    unknown = sorted(n for n in getattr(node, "_parameter_overrides", {}) if not node.has_parameter(n))
     if unknown:
         node.get_logger().error(f"unknown parameter(s) {', '.join(unknown)}: not declared by this node, "
                                 f"ignored (see --help)")
