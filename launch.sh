@@ -20,7 +20,8 @@ written NUL-separated to <run folder>/<node>.cmd (to restart one by hand).
   --opponent P    none, static, goalie, defenders, chaser, mix (default)
   --selector S    team action selection: paper (default), always_shoot, pass_nearest
   --team N:=V     set the team node's parameter N to V over config/team.yaml
-                  (repeatable; e.g. --team pressers:=2; not selector: use --selector)
+                  (repeatable; e.g. --team pressers:=2; not selector: use --selector;
+                  not team: the graph plays yellow)
   --no-record     do not write a bag
   --bags DIR      folder for the bag (default bags/)
   --logs DIR      parent of the run folder (default runs/)
@@ -52,6 +53,7 @@ while [ $# -gt 0 ]; do
     --team)
       case "${2:-}" in
         selector:=*) echo "launch.sh: --team selector:=...: use --selector" >&2; exit 2 ;;
+        team:=*) echo "launch.sh: --team team:=...: the graph plays yellow (controllers and bridge too)" >&2; exit 2 ;;
         [a-z_]*:=[!=]*) TEAM_PARAMS+=(-p "$2") ;;
         *) echo "launch.sh: --team takes NAME:=VALUE (a team node parameter), got '${2:-}'" >&2; exit 2 ;;
       esac

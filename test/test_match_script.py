@@ -38,3 +38,9 @@ def test_launch_refuses_a_team_argument_without_a_value(bad):
 def test_launch_refuses_the_selector_as_a_team_argument():
     out = subprocess.run([str(ROOT / "launch.sh"), "--team", "selector:=always_shoot"], capture_output=True, text=True)
     assert out.returncode == 2 and "--selector" in out.stderr
+
+
+def test_launch_refuses_the_team_colour_as_a_team_argument():
+    # the controllers and the radio bridge drive /yellow/...: a blue team node would command nobody
+    out = subprocess.run([str(ROOT / "launch.sh"), "--team", "team:=blue"], capture_output=True, text=True)
+    assert out.returncode == 2 and "plays yellow" in out.stderr
