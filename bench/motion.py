@@ -84,6 +84,7 @@ ANG_TOL = math.radians(10.0)         # rad
 COLLIDE = 2.0 * ROBOT_RADIUS + 0.005  # m: centre distance of a collision
 TOUCH = ROBOT_RADIUS + BALL_RADIUS + 0.005  # m: centre distance of a ball touch
 FACE_TOL = math.radians(20.0)
+AFTER_CONTACT = 4   # frames (0.13 s) after a ball contact at which the ball's direction is read (as bench/push.py)
 # Off the field and outside the camera's view (the view ends at |y| ~ 0.92 m).
 BALL_PARK = (0.0, 1.25)
 PARK = {("yellow", i): (-2.5 - 0.2 * i, -1.5) for i in range(1, ROBOTS_PER_TEAM)}
@@ -539,6 +540,8 @@ class BallTrial(Trial):
         self.t_star0 = None
         self.target0 = None
         self.contact = None     # (t, how, heading error)
+        self.after = 0          # frames seen since the contact
+        self.push_error = None  # rad: the ball's direction AFTER_CONTACT frames after the contact, less theta*
         self.prev_ball = None
         self.ball_traj = []
         self.min_dist = math.inf
@@ -550,6 +553,12 @@ class BallTrial(Trial):
             g.world.place_ball(*self.ball0)
         g.world.place_robot("yellow", 0, *self.robot)
         g.bench.target(f.ns, [self.robot])
+
+    def on_frame(self, f: Frame):
+        if self.contact is not None and not self.done and self.graph.sim.ref.phase != referee.RUNNING:
+            self.done = True   # the touched ball went out before its direction was read: the touch counts
+            return
+        super().on_frame(f)
 
     def _publish_prediction(self, msg):
         g = self.graph
@@ -588,6 +597,13 @@ class BallTrial(Trial):
 
     def step(self, g, f, t):
         me, ball = f.ours[0], f.ball
+        if self.contact is not None:   # where the ball goes: along the centres' line, not the heading
+            self.after += 1
+            if self.after < AFTER_CONTACT:
+                return False
+            if math.hypot(ball[2], ball[3]) > 0.05:
+                self.push_error = abs(wrap_angle(math.atan2(ball[3], ball[2]) - self.theta))
+            return True
         self.ball_traj.append((t, *ball[:2]))
         dist = math.hypot(me[0] - ball[0], me[1] - ball[1])
         self.min_dist = min(self.min_dist, dist)
@@ -608,7 +624,6 @@ class BallTrial(Trial):
         self.prev_ball = (f.t, ball.copy())
         if how is not None:
             self.contact = (t, how, abs(wrap_angle(me[2] - self.theta)))
-            return True
         return False
 
     @property
@@ -856,9 +871,12 @@ def report_ball(res, k=None, img=None):
         touched = [tr for tr in ok if tr.contact]
         succ = [tr for tr in ok if tr.success]
         dts = [abs(tr.t_star0 - tr.contact[0]) for tr in touched if tr.t_star0 is not None]
+        pushes = [tr.push_error for tr in touched if tr.push_error is not None]
         rows.append([label, len(ok), pct(len(succ), len(ok)), pct(len(touched), len(ok)),
                      med([tr.contact[0] for tr in succ]),
                      med([math.degrees(tr.contact[2]) for tr in touched], "{:.1f}"),
+                     pct(sum(e <= FACE_TOL for e in pushes), len(ok)),
+                     med([math.degrees(e) for e in pushes], "{:.1f}"),
                      med(dts, "{:.3f}") if dts else "-",
                      f"{np.percentile(dts, 90):.3f}" if dts else "-",
                      sum(tr.contact is not None and tr.contact[1] == "impulse" for tr in touched),
@@ -870,11 +888,14 @@ def report_ball(res, k=None, img=None):
           f"(face +x); success = a touch (centre distance <= {TOUCH * 100:.2f} cm, or a ball velocity jump beside "
           f"the robot) facing within 20 deg of theta*, within 4 s\n")
     print(table(["controller", "trials", "success", "touched at all", "median contact time s (successes)",
-                 "median heading error at touch deg", "median |t*(0) - t_contact| s", "p90 |t*(0) - t_contact| s",
+                 "median heading error at touch deg", "ball leaves within 20 deg of theta*",
+                 "median ball direction error deg", "median |t*(0) - t_contact| s", "p90 |t*(0) - t_contact| s",
                  "touches seen only as an impulse", "void"], rows))
     print(f"\nt* found at t = 0 in {len(found)} of {len(inter)} intercept trials; successes only: median "
           f"|t*(0) - t_contact| {med(succ_dt, '{:.3f}')} s (t*(0): motion.intercept on /ball/prediction at t = 0 "
-          "with the weights file)")
+          f"with the weights file). Ball direction: of its velocity {AFTER_CONTACT} frames after the contact, "
+          "against theta* (a round robot sends the ball along the line of the centres, whatever its heading; "
+          "'leaves within' counts a trial with no touch, or a ball then at rest, as a miss)")
     if img is None:
         return
     plt = pyplot()
