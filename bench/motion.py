@@ -599,7 +599,10 @@ class BallTrial(Trial):
         me, ball = f.ours[0], f.ball
         if self.contact is not None:   # where the ball goes: along the centres' line, not the heading
             self.after += 1
-            if self.after < AFTER_CONTACT:
+            # a ball pushed at a goal mouth is read at once: a goal would pause the referee and void the
+            # trials after this one
+            at_goal = abs(ball[0]) > HALF_LENGTH - 0.2 and abs(ball[1]) < GOAL_WIDTH / 2 + 0.08
+            if self.after < AFTER_CONTACT and not at_goal:
                 return False
             if math.hypot(ball[2], ball[3]) > 0.05:
                 self.push_error = abs(wrap_angle(math.atan2(ball[3], ball[2]) - self.theta))
