@@ -627,6 +627,8 @@ class BallTrial(Trial):
         self.prev_ball = (f.t, ball.copy())
         if how is not None:
             self.contact = (t, how, abs(wrap_angle(me[2] - self.theta)))
+            # a touch just before the limit still gets its ball direction read
+            self.limit = max(self.limit, t + (AFTER_CONTACT + 1) * FRAME)
         return False
 
     @property
