@@ -601,8 +601,7 @@ class BallTrial(Trial):
             self.after += 1
             # a ball pushed at a goal mouth is read at once: a goal would pause the referee and void the
             # trials after this one
-            at_goal = abs(ball[0]) > HALF_LENGTH - 0.2 and abs(ball[1]) < GOAL_WIDTH / 2 + 0.08
-            if self.after < AFTER_CONTACT and not at_goal:
+            if self.after < AFTER_CONTACT and not near_goal_mouth(ball[0], ball[1], 0.2):
                 return False
             if math.hypot(ball[2], ball[3]) > 0.05:
                 self.push_error = abs(wrap_angle(math.atan2(ball[3], ball[2]) - self.theta))
@@ -636,6 +635,12 @@ class BallTrial(Trial):
         return self.contact is not None and self.contact[2] <= FACE_TOL
 
 
+def near_goal_mouth(x, y, depth):
+    """Where (x, y) (scalars or arrays) is within `depth` m of a goal line, in front of its mouth
+    with 8 cm to spare beside each post: where a ball may go in."""
+    return (np.abs(x) > HALF_LENGTH - depth) & (np.abs(y) < GOAL_WIDTH / 2 + 0.08)
+
+
 def ball_trials(n, seed, settle_s=12 * FRAME, limit=4.0):
     """Random (robot pose, ball placement (x, y, vx, vy) settle_s before t = 0)."""
     rng = np.random.default_rng(seed)
@@ -652,7 +657,7 @@ def ball_trials(n, seed, settle_s=12 * FRAME, limit=4.0):
             continue
         # no goal within the trial (the ball's own path, with wall bounces)
         path = predict_trajectory(*p0, *(u * v0), horizon=settle_s + limit + 1.0)
-        if np.any((np.abs(path[:, 0]) > HALF_LENGTH - 0.10) & (np.abs(path[:, 1]) < GOAL_WIDTH / 2 + 0.08)):
+        if np.any(near_goal_mouth(path[:, 0], path[:, 1], 0.10)):
             continue
         r = random_pose(rng)
         dd = math.hypot(r[0] - ps[0], r[1] - ps[1])
