@@ -2,7 +2,7 @@
 """Motion control in the simulator, through the real nodes: go-to-pose, obstacles, moving ball, CPU.
 
     python bench/motion.py [--n N] [--only a,b,c,d] [--seed S] [--weights FILE] [--also-first K]
-                           [--ctrl k=v,...] [--sim k=v,...]
+                           [--ctrl k=v,...] [--sim k=v,...] [--b-sets static,moving] [--b-no-baselines]
 
 (--ctrl sets MotionControllerNode parameters, --sim SimNode parameters, for
 every graph: e.g. --ctrl c=0.25 or --sim preset=realistic.)
@@ -804,40 +804,49 @@ def report_pose(results, k=None, img=None):
 
 # ------------------------------------------------------------------ scenario b
 
-def scenario_obstacles(n, seed, weights_file):
-    static = crossings(n, seed + 1, moving=False)
-    moving = crossings(n, seed + 2, moving=True)
-    res = {"empty (static set)": [CrossTrial(s, g, []) for s, g, _, _ in static],
-           "empty (moving set)": [CrossTrial(s, g, []) for s, g, _, _ in moving]}
+def scenario_obstacles(n, seed, weights_file, sets=("static", "moving"), baselines=True):
+    """Scenario b for the obstacle sets named in `sets` ("static", "moving"), each with its empty field
+    and the straight-line baseline unless not `baselines` (then only the avoiding rows)."""
+    made = {"static": crossings(n, seed + 1, moving=False) if "static" in sets else [],
+            "moving": crossings(n, seed + 2, moving=True) if "moving" in sets else []}
+    res = {}
+    for kind in ("static", "moving"):
+        if kind in sets:
+            cases = made[kind]
+            res[f"{kind}, avoiding"] = [CrossTrial(*(c if kind == "moving" else c[:3])) for c in cases]
+            if baselines:
+                res[f"empty ({kind} set)"] = [CrossTrial(s, g, []) for s, g, _, _ in cases]
+                res[f"{kind}, straight line (baseline)"] = [CrossTrial(*(c if kind == "moving" else c[:3]))
+                                                            for c in cases]
 
     def run_set(g, keys):
         for key in keys:
-            run_trials(g, res[key], f"b/{key}")
+            if key in res:
+                run_trials(g, res[key], f"b/{key}")
 
-    res["static, avoiding"] = [CrossTrial(*c[:3]) for c in static]
-    res["moving, avoiding"] = [CrossTrial(*c) for c in moving]
-    res["static, straight line (baseline)"] = [CrossTrial(*c[:3]) for c in static]
-    res["moving, straight line (baseline)"] = [CrossTrial(*c) for c in moving]
     with_graph("b/avoiding", lambda g: run_set(g, ["empty (static set)", "empty (moving set)", "static, avoiding",
                                                    "moving, avoiding"]), seed=seed, weights_file=weights_file)
-    with_graph("b/straight", lambda g: run_set(g, ["static, straight line (baseline)",
-                                                   "moving, straight line (baseline)"]),
-               seed=seed, weights_file=weights_file, ctrl={"obstacle_clearance": 0.0})
+    if baselines:
+        with_graph("b/straight", lambda g: run_set(g, ["static, straight line (baseline)",
+                                                       "moving, straight line (baseline)"]),
+                   seed=seed, weights_file=weights_file, ctrl={"obstacle_clearance": 0.0})
     return res
 
 
 def report_obstacles(res, k=None):
     res = {key: trials[:k] for key, trials in res.items()}
-    n = len(res["static, avoiding"])
+    n = max(len(trials) for trials in res.values())
     rows = []
     for key, empty in [("static, avoiding", "empty (static set)"), ("static, straight line (baseline)", "empty (static set)"),
                        ("moving, avoiding", "empty (moving set)"), ("moving, straight line (baseline)", "empty (moving set)")]:
+        if key not in res:
+            continue
         trials = res[key]
         ok = [tr for tr in trials if tr.void is None]
         hits = sum(tr.collisions for tr in ok)
         hit_trials = sum(tr.collisions > 0 for tr in ok)
         reached = [tr for tr in ok if tr.t_point is not None]
-        over = [tr.t_point / e.t_point for tr, e in zip(trials, res[empty])
+        over = [tr.t_point / e.t_point for tr, e in zip(trials, res.get(empty, []))
                 if tr.void is None and tr.t_point and e.t_point]
         gaps = [max(tr.min_dist - 2 * ROBOT_RADIUS, 0.0) for tr in ok if math.isfinite(tr.min_dist)]
         rows.append([key, len(ok), f"{100.0 * hits / max(len(ok), 1):.1f}", pct(hit_trials, len(ok)),
@@ -845,7 +854,7 @@ def report_obstacles(res, k=None):
                      pct(len(reached), len(ok)), med([tr.t_point for tr in reached]),
                      med([o - 1.0 for o in over], "{:+.1%}"),
                      sum(tr.void is not None for tr in trials)])
-    empties = res["empty (static set)"] + res["empty (moving set)"]
+    empties = res.get("empty (static set)", []) + res.get("empty (moving set)", [])
     e_ok = [tr.t_point for tr in empties if tr.t_point]
     print(f"\n### b. Obstacles: {n} crossings per row (x -1.15 -> +1.15 m, the target within 2 cm, 8 s limit) "
           f"through 5 blue robots, static or driving along y at 0.2-0.5 m/s; collision = centre distance < "
@@ -853,7 +862,8 @@ def report_obstacles(res, k=None):
     print(table(["configuration", "crossings", "collisions / 100 crossings", "crossings with a collision",
                  "min clearance cm (surface gap, worst)", "median min clearance cm", "reached (8 s)",
                  "median T s", "median time overhead vs empty field", "void"], rows))
-    print(f"\nempty field (same starts and targets): {len(e_ok)}/{len(empties)} reached, median T {med(e_ok)} s")
+    if empties:
+        print(f"\nempty field (same starts and targets): {len(e_ok)}/{len(empties)} reached, median T {med(e_ok)} s")
 
 
 # ------------------------------------------------------------------ scenario c
@@ -960,6 +970,9 @@ def main():
     ap.add_argument("--n", type=int, default=200, help="trials per scenario and configuration")
     ap.add_argument("--only", default="a,b,c,d", help="scenarios to run, e.g. a,c")
     ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--b-sets", default="static,moving", help="scenario b's obstacle sets: static, moving or both")
+    ap.add_argument("--b-no-baselines", action="store_true",
+                    help="scenario b: only the avoiding rows (no empty field, no straight line)")
     ap.add_argument("--weights", default=str(WEIGHTS_FILE), help="T_hat weights file (default config/...)")
     ap.add_argument("--also-first", type=int, default=0,
                     help="also print the tables for the first K trials (the trials are a seeded prefix-stable "
@@ -989,7 +1002,7 @@ def main():
             print(f"\n(first {args.also_first} trials of the same run)")
             report_pose(res, args.also_first)
     if "b" in only:
-        res = scenario_obstacles(args.n, args.seed, args.weights)
+        res = scenario_obstacles(args.n, args.seed, args.weights, args.b_sets.split(","), not args.b_no_baselines)
         report_obstacles(res)
         if args.also_first:
             print(f"\n(first {args.also_first} crossings of the same run)")

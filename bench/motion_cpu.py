@@ -29,6 +29,8 @@ POSE = (-0.9, -0.1, 0.3)
 # nine other robots (four team-mates, five opponents); two sit on the path
 OBSTACLES = np.array([(-0.5, -0.05), (-0.2, 0.05), (0.3, 0.5), (0.4, -0.5), (0.9, 0.2),
                       (-1.1, 0.6), (1.2, -0.3), (0.0, -0.6), (-0.6, 0.55)])
+# the same robots moving (velocity_obstacles: velocity cones)
+MOVING = np.hstack([OBSTACLES, np.random.default_rng(0).uniform(-0.5, 0.5, OBSTACLES.shape)])
 STATIONARY = (0.8, 0.1, 0.0)
 
 
@@ -77,8 +79,12 @@ def main():
          lambda: control_step(POSE, ARR_TOWARDS, OBSTACLES, p), 50),
         ("control_step  rolling ball (callable), 9 obst",
          lambda: control_step(POSE, BALL_TOWARDS, OBSTACLES, p), None),
+        ("control_step  rolling ball, 9 moving (cones)",
+         lambda: control_step(POSE, ARR_TOWARDS, MOVING, p), 50),
         ("avoid_obstacles  9 obstacles",
          lambda: avoid_obstacles(POSE, 0.1, OBSTACLES, 0.16, max_range=1.7), None),
+        ("avoid_obstacles  9 moving (velocity cones)",
+         lambda: avoid_obstacles(POSE, 0.1, MOVING, 0.16, max_range=1.7, speed=1.0), None),
         ("time_estimate  one target", lambda: time_estimate(POSE, STATIONARY), None),
         (f"intercept  array, t*={t_tow:.2f} s", lambda: intercept(POSE, ARR_TOWARDS), 500),
         ("intercept  array, no t* (full 3 s)", lambda: intercept(POSE, ARR_AWAY), 500),

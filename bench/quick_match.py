@@ -48,7 +48,7 @@ import numpy as np
 from common import finish_goal_chart, parse_value, progress, pyplot, table  # noqa: I001
 
 from cmsoccer_control.ball_filter import predict_trajectory
-from cmsoccer_control.motion import ControlParams, control_step, lead_obstacles
+from cmsoccer_control.motion import ControlParams, control_step, obstacle_input
 from cmsoccer_control.team_plan import DT, TeamParams, plan_frame
 from cmsoccer_control.team_play import (HysteresisSelector, ProbabilityParams, lane_gaps, pass_back, shoot_direction,
                                         shot_features)
@@ -110,6 +110,7 @@ def play(selector: str, seconds: float, seed: int, team_kw: dict, opponent: str 
     weights = load_weights(config_file("motion_weights.yaml"))
     ctrl_kw = dict(ctrl_kw or {})
     obstacle_lead = float(ctrl_kw.pop("obstacle_lead", OBSTACLE_LEAD))
+    velocity_obstacles = bool(ctrl_kw.pop("velocity_obstacles", False))
     ctrl = ControlParams(weights=weights, field=(HALF_LENGTH, HALF_WIDTH), **ctrl_kw)
     team_kw = dict(team_kw)
     paper = HysteresisSelector(float(team_kw.pop("hysteresis", 0.10)))
@@ -180,7 +181,8 @@ def play(selector: str, seconds: float, seed: int, team_kw: dict, opponent: str 
             vel = np.array([world.robot_velocity(*key)[:2] for key in keys])
             for i, target in plan.targets.items():
                 others = np.array([key != (ours, i) for key in keys])
-                obstacles = lead_obstacles(poses[i], xy[others], vel[others], ctrl.v_max, obstacle_lead)
+                obstacles = obstacle_input(poses[i], xy[others], vel[others], ctrl.v_max, obstacle_lead,
+                                           velocity_obstacles)
                 out = control_step(poses[i], target, obstacles, ctrl)
                 pending[i] = (out.v_l, out.v_r)
         cmds = opponents.policy_commands(opponent, theirs, opp, (bx, by), opponent_speed, ctrl.wheel_base, home)

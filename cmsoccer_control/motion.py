@@ -63,7 +63,7 @@ __all__ = [
     "TimeWeights", "InterceptResult", "ControlParams", "ControlOutput",
     "wheel_velocities_for_direction", "wheel_velocities", "limit_turn", "stop_speed", "clearance_direction",
     "clearance_room",
-    "avoid_obstacles", "obstacle_velocities", "lead_obstacles", "time_estimate", "time_estimates", "sample_trajectory",
+    "avoid_obstacles", "obstacle_velocities", "lead_obstacles", "obstacle_input", "time_estimate", "time_estimates", "sample_trajectory",
     "intercept", "final_approach", "control_step", "twist_from_wheels", "wheels_from_twist",
 ]
 
@@ -151,6 +151,9 @@ class ControlParams:
     field              m     (half length, half width) of the field, for
                              `clearance_room`; None = no walls
     dt, horizon        s     time step and horizon of the t* search
+    ahead_penalty      rad   beyond the paper: with velocity cones, each moving
+                             obstacle a side passes close in front of counts as
+                             this much more turn (prefer crossing behind it)
     """
 
     v_max: float = 1.0
@@ -170,6 +173,7 @@ class ControlParams:
     field: Optional[Tuple[float, float]] = None
     dt: float = 1.0 / 30.0
     horizon: float = 3.0
+    ahead_penalty: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -315,47 +319,120 @@ def _as_points(obstacles) -> list:
     return [(float(o[0]), float(o[1])) for o in obstacles]
 
 
-def _cones(x, y, points, clearance, lookahead, target_xy):
-    """Forbidden cones (bearing, half-angle, distance) of relevant obstacles.
+def _as_states(obstacles) -> Optional[list]:
+    """(x, y, vx, vy) of each obstacle if `obstacles` has velocity columns, else None."""
+    if isinstance(obstacles, np.ndarray):
+        if obstacles.ndim == 2 and obstacles.shape[1] >= 4 and len(obstacles):
+            return obstacles[:, :4].tolist()
+        return None
+    if obstacles is not None and len(obstacles) and all(len(o) >= 4 for o in obstacles):
+        return [tuple(float(v) for v in o[:4]) for o in obstacles]
+    return None
+
+
+def _cones(x, y, points, clearance, lookahead, target_xy, speed=0.0):
+    """Forbidden cones (bearing, half-angle, distance, motion) of relevant obstacles.
 
     Outside a circle (D > R) the cone is |psi - beta| < asin(R/D): exactly
     the rays that enter the circle. Inside (D <= R) it widens continuously
     from pi/2 at the rim to pi at the centre, so only directions leading out
     of the circle remain. Obstacles whose circle contains the target, and
     obstacles that cannot be reached within the lookahead, are dropped.
+
+    Points (x, y, vx, vy) that move slower than `speed` get the cone of the
+    robot's motion relative to them (`_velocity_cone`); motion is then
+    (rx, ry, vx, vy) for the entry test, else None (the paper's still cone).
     """
     r2 = clearance * clearance
     cones = []
-    for ox, oy in points:
+    for pt in points:
+        ox, oy = pt[0], pt[1]
         if target_xy is not None and (ox - target_xy[0]) ** 2 + (oy - target_xy[1]) ** 2 < r2:
             continue
         dx, dy = ox - x, oy - y
         dist = math.hypot(dx, dy)
-        if dist <= _EPS or dist - clearance > lookahead:
+        moving = len(pt) >= 4 and speed > 0.0 and math.hypot(pt[2], pt[3]) > _EPS
+        reach = lookahead * (1.0 + math.hypot(pt[2], pt[3]) / speed) if moving else lookahead
+        if dist <= _EPS or dist - clearance > reach:
             continue
         if dist <= clearance:
             half = math.pi - 0.5 * math.pi * dist / clearance
         else:
             half = math.asin(clearance / dist)
-        cones.append((math.atan2(dy, dx), half, dist))
+        beta = math.atan2(dy, dx)
+        if moving:
+            cone = _velocity_cone(beta, half, dist, (dx, dy), (pt[2], pt[3]), speed)
+            if cone is not None:
+                cones.append(cone)
+                continue
+        cones.append((beta, half, dist, None))
     return cones
+
+
+# A moving obstacle at least this fraction of the robot's speed keeps the still cone
+_VO_MAX_SPEED_RATIO = 0.95
+
+
+def _heading_for(e, vo, speed):
+    """The heading psi at which the robot's motion relative to an obstacle moving at vo has direction e.
+
+    Solves speed u(psi) = vo + s u(e), s > 0 (|vo| < speed: one solution)."""
+    ex, ey = math.cos(e), math.sin(e)
+    b = vo[0] * ex + vo[1] * ey
+    s = -b + math.sqrt(max(b * b - (vo[0] ** 2 + vo[1] ** 2) + speed * speed, 0.0))
+    return math.atan2(vo[1] + s * ey, vo[0] + s * ex)
+
+
+def _velocity_cone(beta, half, dist, r, vo, speed):
+    """Beyond the paper: the still cone (beta, half) of relative directions, as headings.
+
+    Relative to an obstacle moving at vo, a robot heading psi at `speed` moves
+    along speed u(psi) - vo, and it meets the clearance circle if that
+    direction is in the still cone. For |vo| < speed the direction turns
+    monotonically with psi, so the forbidden headings are again one arc,
+    between the headings of the cone's two edges (a velocity obstacle,
+    Fiorini and Shiller 1998, at one speed). None if the obstacle is too fast.
+    """
+    if math.hypot(*vo) >= _VO_MAX_SPEED_RATIO * speed:
+        return None
+    lo = _heading_for(beta - half, vo, speed)
+    hi = _heading_for(beta + half, vo, speed)
+    span = (hi - lo) % (2.0 * math.pi)   # P keeps the order of directions round the circle
+    return (wrap_angle(lo + 0.5 * span), 0.5 * span, dist, (r[0], r[1], vo[0], vo[1], speed))
+
+
+def _entry(psi, cone, clearance):
+    """How far the robot goes along psi before it enters the cone's circle (negative inside).
+
+    Still cone: along the ray. Moving one: speed times the time at which the
+    relative motion enters the circle round the obstacle's present position."""
+    beta, _, dist, motion = cone
+    if dist <= clearance:
+        return dist - clearance
+    if motion is None:
+        e = dist * math.sin(wrap_angle(psi - beta))
+        return dist * math.cos(wrap_angle(psi - beta)) - math.sqrt(max(clearance * clearance - e * e, 0.0))
+    rx, ry, vx, vy, speed = motion
+    wx, wy = speed * math.cos(psi) - vx, speed * math.sin(psi) - vy
+    a = wx * wx + wy * wy
+    b = wx * rx + wy * ry
+    disc = b * b - a * (dist * dist - clearance * clearance)
+    if a <= _EPS or b <= 0.0 or disc < 0.0:
+        return math.inf
+    return speed * (b - math.sqrt(disc)) / a
 
 
 def _nearest_blocking(psi, cones, clearance, lookahead):
     """The cone blocking direction psi whose circle the ray enters first."""
     best, best_entry = None, math.inf
     for cone in cones:
-        beta, half, dist = cone
+        beta, half = cone[0], cone[1]
         delta = wrap_angle(psi - beta)
         if abs(delta) >= half - _ANGLE_TOL:
             continue
-        if dist <= clearance:
-            entry = dist - clearance          # inside: negative, comes first
-        else:
-            e = dist * math.sin(delta)
-            entry = dist * math.cos(delta) - math.sqrt(max(clearance * clearance - e * e, 0.0))
-            if entry > lookahead:
-                continue
+        entry = _entry(psi, cone, clearance)
+        if entry > lookahead:
+            continue
         if entry < best_entry:
             best, best_entry = cone, entry
     return best
@@ -371,7 +448,7 @@ def _turn_one_side(psi, side, cones, clearance, lookahead, max_iter):
         cone = _nearest_blocking(psi, cones, clearance, lookahead)
         if cone is None:
             return psi, turn, True
-        beta, half, _ = cone
+        beta, half = cone[0], cone[1]
         step = half - side * wrap_angle(psi - beta)     # >= 0
         turn += step
         psi = wrap_angle(beta + side * half)
@@ -382,7 +459,8 @@ def _turn_one_side(psi, side, cones, clearance, lookahead, max_iter):
 
 def avoid_obstacles(pose: Pose, direction: float, obstacles, clearance: float,
                     lookahead: Optional[float] = None, *, max_range: Optional[float] = None,
-                    target_xy: Optional[Sequence[float]] = None, max_iter: int = 6) -> float:
+                    target_xy: Optional[Sequence[float]] = None, max_iter: int = 6,
+                    speed: float = 0.0, ahead_penalty: float = 0.0) -> float:
     """Section 3.2, Fig. 4: turn theta' to theta'' tangent to a clearance circle.
 
     The ray from the robot along `direction` is blocked by an obstacle when
@@ -404,24 +482,61 @@ def avoid_obstacles(pose: Pose, direction: float, obstacles, clearance: float,
     * near the target: obstacles farther than lookahead are ignored, and an
       obstacle whose circle contains `target_xy` is ignored altogether, so
       the robot can still reach (and push) a target touching an obstacle.
+    * moving obstacles: rows (x, y, vx, vy) with `speed` > 0 (the robot's
+      speed, m/s) block the headings whose motion relative to the obstacle
+      enters its circle (`_velocity_cone`); the tangent is then taken to
+      that cone, and lookahead is the robot's own travel until it enters.
+      The paper's 3.2 is the case of still obstacles (rows (x, y), or
+      speed 0), which the moving rule reduces to at vx = vy = 0.
+      With ahead_penalty > 0 (rad), a side that passes close in front of a
+      moving obstacle (`_passes_ahead`) counts as that much more turn per
+      obstacle, so the robot prefers to cross behind it.
     """
     x, y = pose[0], pose[1]
     psi = wrap_angle(direction)
-    points = _as_points(obstacles)
+    states = _as_states(obstacles) if speed > 0.0 else None
+    points = states if states is not None else _as_points(obstacles)
     if not points or clearance <= 0.0:
         return psi
     if lookahead is None:
         if max_range is None and target_xy is not None:
             max_range = math.hypot(target_xy[0] - x, target_xy[1] - y)
         lookahead = math.inf if max_range is None else max_range
-    cones = _cones(x, y, points, clearance, lookahead, target_xy)
+    cones = _cones(x, y, points, clearance, lookahead, target_xy, speed)
     if _nearest_blocking(psi, cones, clearance, lookahead) is None:
         return psi
     ccw = _turn_one_side(psi, +1.0, cones, clearance, lookahead, max_iter)
     cw = _turn_one_side(psi, -1.0, cones, clearance, lookahead, max_iter)
     if ccw[2] != cw[2]:
         return ccw[0] if ccw[2] else cw[0]
+    if ahead_penalty > 0.0:
+        ccw = (ccw[0], ccw[1] + ahead_penalty * _passes_ahead(ccw[0], cones, clearance, lookahead))
+        cw = (cw[0], cw[1] + ahead_penalty * _passes_ahead(cw[0], cones, clearance, lookahead))
     return ccw[0] if ccw[1] <= cw[1] else cw[0]
+
+
+def _passes_ahead(psi, cones, clearance, lookahead):
+    """How many moving obstacles a robot heading psi passes close in front of (within 1.5 clearance).
+
+    In front: at the closest approach of the relative motion the robot is on
+    the side the obstacle moves towards, so the obstacle still closes in."""
+    n = 0
+    for cone in cones:
+        motion = cone[3]
+        if motion is None:
+            continue
+        rx, ry, vx, vy, speed = motion
+        wx, wy = speed * math.cos(psi) - vx, speed * math.sin(psi) - vy
+        a = wx * wx + wy * wy
+        if a <= _EPS:
+            continue
+        tc = (rx * wx + ry * wy) / a
+        if tc <= 0.0 or speed * tc > lookahead:
+            continue
+        qx, qy = wx * tc - rx, wy * tc - ry       # robot relative to the obstacle then
+        if qx * vx + qy * vy > 0.0 and math.hypot(qx, qy) < 1.5 * clearance:
+            n += 1
+    return n
 
 
 def obstacle_velocities(prev_points: np.ndarray, prev_velocities: np.ndarray, points: np.ndarray, dt: float,
@@ -462,6 +577,19 @@ def lead_obstacles(pose: Pose, points: np.ndarray, velocities: np.ndarray, v_max
     dist = np.hypot(pts[:, 0] - pose[0], pts[:, 1] - pose[1])
     tau = np.minimum(lead, np.maximum(dist - 2.0 * robot_radius, 0.0) / v_max)
     return pts + np.asarray(velocities, dtype=float).reshape(-1, 2) * tau[:, None]
+
+
+def obstacle_input(pose: Pose, points: np.ndarray, velocities: np.ndarray, v_max: float, lead: float,
+                   velocity_obstacles: bool = False) -> np.ndarray:
+    """The obstacles `control_step` gets for other robots at `points` moving at `velocities`.
+
+    velocity_obstacles: rows (x, y, vx, vy), which `avoid_obstacles` turns
+    into velocity cones; else rows (x, y) led by `lead_obstacles`.
+    """
+    pts = np.asarray(points, dtype=float).reshape(-1, 2)
+    if velocity_obstacles:
+        return np.hstack([pts, np.asarray(velocities, dtype=float).reshape(-1, 2)])
+    return lead_obstacles(pose, pts, velocities, v_max, lead)
 
 
 # ------------------------------------------------------- time estimate
@@ -581,7 +709,7 @@ def _drive(pose, goal, obstacles, params, speed, c, th1=None):
     if th1 is None:
         th1 = clearance_direction(pose, goal, clearance_room(goal, c, params.field))
     th2 = avoid_obstacles(pose, th1, obstacles, params.obstacle_clearance,
-                          max_range=d, target_xy=goal)
+                          max_range=d, target_xy=goal, speed=speed, ahead_penalty=params.ahead_penalty)
     if d <= _EPS:
         return 0.0, 0.0, th1, th2
     v_l, v_r = wheel_velocities_for_direction(pose[2], th2, speed)
@@ -648,7 +776,8 @@ def control_step(pose: Pose, target, obstacles=(),
     arrive_radius the robot stops ('arrived'), after turning in place to
     theta* when final_align ('align'). With final_align=False the heading at
     arrival is whatever the paper's theta' rule achieved.
-    obstacles: (N, 2) centres of the other robots (may be empty).
+    obstacles: (N, 2) centres of the other robots (may be empty), or (N, 4)
+    centres and velocities for velocity cones (`obstacle_input`).
     """
     x, y, phi = float(pose[0]), float(pose[1]), float(pose[2])
     if _is_trajectory(target):

@@ -13,7 +13,7 @@ import numpy as np
 from geometry_msgs.msg import TwistStamped
 from rclpy.node import Node
 
-from cmsoccer_control.motion import (ControlParams, control_step, lead_obstacles, obstacle_velocities,
+from cmsoccer_control.motion import (ControlParams, control_step, obstacle_input, obstacle_velocities,
                                      twist_from_wheels)
 from cmsoccer_control.weights import load_weights
 from cmsoccer_msgs_py import convert, topics
@@ -51,6 +51,10 @@ PARAMS = [
     Param("wall_room", True, "limit c to the room between the target and the wall behind it (beyond the paper)"),
     Param("obstacle_lead", 0.5, "s: steer round where other robots will be, up to this far ahead "
           "(beyond the paper; 0 = still obstacles as in 3.2)", 0.0, 5.0),
+    Param("velocity_obstacles", False, "steer round other robots' motion relative to this robot (velocity "
+          "cones at the commanded speed, beyond the paper) instead of leading them by obstacle_lead"),
+    Param("ahead_penalty", 0.0, "with velocity_obstacles: each moving robot a way passes close in front of "
+          "counts as this much more turn, rad (0 = the smaller turn, whichever side)", 0.0, 6.3),
     Param("horizon", 3.0, "horizon of the t* search, s", 0.1, 10.0),
 ]
 DESCRIPTION = "CMUnited-98 motion control for one robot: target (x*, y*, theta*) or f(t) -> cmd_vel"
@@ -67,6 +71,7 @@ class MotionControllerNode(Node):
                                     turn_gain=p.turn_gain, wheel_base=p.wheel_base, decel=p.decel,
                                     latency=p.latency, approach_width=p.approach_width,
                                     approach_reach=p.approach_reach, horizon=p.horizon,
+                                    ahead_penalty=p.ahead_penalty,
                                     field=(HALF_LENGTH, HALF_WIDTH) if p.wall_room else None)
         self.target_msg = None
         self.target = None         # convert.parse_target of the newest target, or its Rejected error
@@ -149,7 +154,8 @@ class MotionControllerNode(Node):
             return
         target = convert.resample_target(self.target, ns, self.params.dt, self.params.horizon)
         pose = me.as_tuple()
-        obstacles = np.vstack([lead_obstacles(pose, pts, vel, self.params.v_max, self.p.obstacle_lead)
+        obstacles = np.vstack([obstacle_input(pose, pts, vel, self.params.v_max, self.p.obstacle_lead,
+                                              self.p.velocity_obstacles)
                                for _, pts, vel in (self.mates, self.opponents)])
         try:
             out = control_step(pose, target, obstacles, self.params)

@@ -41,5 +41,9 @@
     wall_room: true
     # s: steer round where other robots will be, up to this far ahead (beyond the paper; 0 = still obstacles as in 3.2) [0.0, 5.0]
     obstacle_lead: 0.5
+    # steer round other robots' motion relative to this robot (velocity cones at the commanded speed, beyond the paper) instead of leading them by obstacle_lead
+    velocity_obstacles: false
+    # with velocity_obstacles: each moving robot a way passes close in front of counts as this much more turn, rad (0 = the smaller turn, whichever side) [0.0, 6.3]
+    ahead_penalty: 0.0
     # horizon of the t* search, s [0.1, 10.0]
     horizon: 3.0

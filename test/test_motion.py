@@ -17,6 +17,7 @@ from cmsoccer_control.motion import (
     final_approach,
     intercept,
     lead_obstacles,
+    obstacle_input,
     limit_turn,
     obstacle_velocities,
     sample_trajectory,
@@ -515,6 +516,74 @@ def test_lead_obstacles_moves_along_velocity_by_reach_time():
     assert led[1] == pytest.approx(pts[1])                         # touching: no lead
     assert led[2] == pytest.approx([3.0, 0.5])                     # capped at `lead`
     assert lead_obstacles(pose, pts, vel, 1.0, 0.0) == pytest.approx(pts)
+
+
+def _closest_approach(psi, speed, obstacle, horizon=3.0):
+    """Least centre distance of a robot from the origin along psi at `speed` and an (x, y, vx, vy) obstacle."""
+    t = np.linspace(0.0, horizon, 3001)
+    ox, oy, vx, vy = obstacle
+    return float(np.min(np.hypot(speed * math.cos(psi) * t - ox - vx * t, speed * math.sin(psi) * t - oy - vy * t)))
+
+
+def test_velocity_cone_steers_tangent_to_a_crossing_robot():
+    R = 0.22
+    pose = (0.0, 0.0, 0.0)
+    for obstacle in [(0.5, -0.25, 0.0, 0.5), (0.5, -0.4, 0.0, 0.5), (0.5, 0.3, 0.0, -0.4), (0.6, 0.0, -0.3, 0.0)]:
+        assert _closest_approach(0.0, 1.0, obstacle) < R                       # straight on: collision
+        still = avoid_obstacles(pose, 0.0, [obstacle[:2]], R, max_range=2.0)
+        moving = avoid_obstacles(pose, 0.0, [obstacle], R, max_range=2.0, speed=1.0)
+        assert _closest_approach(moving, 1.0, obstacle) == pytest.approx(R, abs=2e-3)
+        assert moving != pytest.approx(0.0)
+        if obstacle[3] != 0.0:   # the still cone of a robot crossing from the side misses it
+            assert _closest_approach(still, 1.0, obstacle) < R
+
+
+def test_velocity_cone_reduces_to_the_still_rule():
+    R = 0.16
+    pose = (0.1, -0.2, 0.4)
+    rng = np.random.default_rng(3)
+    for _ in range(50):
+        pts = rng.uniform(-1.0, 1.0, (4, 2))
+        d = float(rng.uniform(-math.pi, math.pi))
+        still = avoid_obstacles(pose, d, pts, R, max_range=1.5)
+        assert avoid_obstacles(pose, d, np.hstack([pts, np.zeros((4, 2))]), R, max_range=1.5,
+                               speed=0.8) == pytest.approx(still)
+        # rows with velocities but speed 0: still obstacles as in 3.2
+        assert avoid_obstacles(pose, d, np.hstack([pts, np.ones((4, 2))]), R, max_range=1.5) == pytest.approx(still)
+
+
+def test_velocity_cone_ignores_a_robot_moving_out_of_the_way_and_keeps_a_fast_one_still():
+    R = 0.22
+    pose = (0.0, 0.0, 0.0)
+    leaving = (0.4, 0.05, 0.0, 0.7)          # in the still cone now, but gone by the time we get there
+    assert avoid_obstacles(pose, 0.0, [leaving[:2]], R, max_range=2.0) != pytest.approx(0.0)
+    assert avoid_obstacles(pose, 0.0, [leaving], R, max_range=2.0, speed=1.0) == pytest.approx(0.0)
+    fast = (0.4, 0.05, 0.0, 2.0)             # faster than the robot: the still cone
+    assert avoid_obstacles(pose, 0.0, [fast], R, max_range=2.0, speed=1.0) == pytest.approx(
+        avoid_obstacles(pose, 0.0, [fast[:2]], R, max_range=2.0))
+
+
+def test_ahead_penalty_prefers_crossing_behind_a_moving_robot():
+    R = 0.22
+    pose = (0.0, 0.0, 0.0)
+    for obstacle in [(0.5, -0.25, 0.0, 0.5), (0.5, 0.3, 0.0, -0.4)]:
+        vy = obstacle[3]
+        smaller = avoid_obstacles(pose, 0.0, [obstacle], R, max_range=2.0, speed=1.0)
+        behind = avoid_obstacles(pose, 0.0, [obstacle], R, max_range=2.0, speed=1.0, ahead_penalty=1.0)
+        assert math.sin(smaller) * vy > 0          # the smaller turn goes the way the robot moves: ahead of it
+        assert math.sin(behind) * vy < 0           # the penalty turns the other way, behind it
+        assert _closest_approach(behind, 1.0, obstacle) == pytest.approx(R, abs=2e-3)
+    # a still obstacle has no behind: the penalty changes nothing
+    assert avoid_obstacles(pose, 0.0, [(0.5, 0.05, 0.0, 0.0)], R, max_range=2.0, speed=1.0, ahead_penalty=1.0) == \
+        pytest.approx(avoid_obstacles(pose, 0.0, [(0.5, 0.05)], R, max_range=2.0))
+
+
+def test_obstacle_input_chooses_the_model():
+    pose = (0.0, 0.0, 0.0)
+    pts, vel = np.array([[0.5, 0.0]]), np.array([[0.0, 1.0]])
+    assert obstacle_input(pose, pts, vel, 1.0, 0.5) == pytest.approx(lead_obstacles(pose, pts, vel, 1.0, 0.5))
+    assert obstacle_input(pose, pts, vel, 1.0, 0.5, velocity_obstacles=True) == pytest.approx(np.array([[0.5, 0.0, 0.0, 1.0]]))
+    assert obstacle_input(pose, np.zeros((0, 2)), np.zeros((0, 2)), 1.0, 0.5, True).shape == (0, 4)
 
 
 # ------------------------------------------------------ final approach

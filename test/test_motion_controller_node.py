@@ -32,12 +32,12 @@ class World(Node):
         self.cmds = []
         self.create_subscription(TwistStamped, f"{ROBOT}/cmd_vel", self.cmds.append, topics.STATE_QOS)
 
-    def frame(self, k, me=Pose2D(0.0, 0.0, 0.0)):
+    def frame(self, k, me=Pose2D(0.0, 0.0, 0.0), opponent=Pose2D(1.0, -0.5, 0.0)):
         ns = k * NS // 30
         self.clock.publish(Clock(clock=convert.stamp_from_ns(ns)))
         poses = [Pose2D(-1.0 + 0.1 * i, 0.5, 0.0) for i in range(5)]
         poses[2] = me
-        self.theirs.publish(convert.pose_array(ns, [Pose2D(1.0, -0.5, 0.0)]))
+        self.theirs.publish(convert.pose_array(ns, [opponent]))
         self.ours.publish(convert.pose_array(ns, poses))
         return ns
 
@@ -125,6 +125,27 @@ def test_moving_target_is_intercepted(executor, spin, ros_context):
     ns = world.frame(2)
     assert spin(lambda: world.cmds and convert.ns_from_stamp(world.cmds[-1].header.stamp) == ns)
     assert world.cmds[-1].twist.linear.x != 0.0
+
+
+def _turn_past_a_crossing_opponent(executor, spin, ctx, **params):
+    """Angular speed commanded with an opponent crossing the robot's way from the right at 0.5 m/s."""
+    node, world = start(executor, spin, ctx, **params)
+    world.frame(1)
+    world.target.publish(convert.path_from_poses(0, [(1.0, 0.0, 0.0)]))
+    spin(lambda: node.target_msg is not None)
+    for k in range(2, 9):
+        ns = world.frame(k, opponent=Pose2D(0.5, -0.47 + 0.5 * k / 30, 0.0))
+        assert spin(lambda: world.cmds and convert.ns_from_stamp(world.cmds[-1].header.stamp) == ns)
+    return world.cmds[-1].twist.angular.z
+
+
+def test_velocity_obstacles_cross_behind_a_moving_opponent(executor, spin, ros_context):
+    assert _turn_past_a_crossing_opponent(executor, spin, ros_context, velocity_obstacles=True,
+                                          ahead_penalty=1.0) < 0.0   # turns right: behind it
+
+
+def test_velocity_obstacles_without_penalty_take_the_smaller_turn(executor, spin, ros_context):
+    assert _turn_past_a_crossing_opponent(executor, spin, ros_context, velocity_obstacles=True) > 0.0   # ahead
 
 
 def test_params_file_loads_for_a_namespaced_controller():
