@@ -341,7 +341,8 @@ def _cones(x, y, points, clearance, lookahead, target_xy, speed=0.0):
 
     Points (x, y, vx, vy) that move slower than `speed` get the cone of the
     robot's motion relative to them (`_velocity_cone`); motion is then
-    (rx, ry, vx, vy) for the entry test, else None (the paper's still cone).
+    (rx, ry, vx, vy, speed) for the entry test, else None (the paper's still
+    cone). A moving point is looked for farther, as it may come closer.
     """
     r2 = clearance * clearance
     cones = []
@@ -351,9 +352,9 @@ def _cones(x, y, points, clearance, lookahead, target_xy, speed=0.0):
             continue
         dx, dy = ox - x, oy - y
         dist = math.hypot(dx, dy)
-        moving = len(pt) >= 4 and speed > 0.0 and math.hypot(pt[2], pt[3]) > _EPS
-        reach = lookahead * (1.0 + math.hypot(pt[2], pt[3]) / speed) if moving else lookahead
-        if dist <= _EPS or dist - clearance > reach:
+        vo = math.hypot(pt[2], pt[3]) if speed > 0.0 and len(pt) >= 4 else 0.0
+        moving = vo > _EPS
+        if dist <= _EPS or dist - clearance > (lookahead * (1.0 + vo / speed) if moving else lookahead):
             continue
         if dist <= clearance:
             half = math.pi - 0.5 * math.pi * dist / clearance
@@ -401,17 +402,9 @@ def _velocity_cone(beta, half, dist, r, vo, speed):
     return (wrap_angle(lo + 0.5 * span), 0.5 * span, dist, (r[0], r[1], vo[0], vo[1], speed))
 
 
-def _entry(psi, cone, clearance):
-    """How far the robot goes along psi before it enters the cone's circle (negative inside).
-
-    Still cone: along the ray. Moving one: speed times the time at which the
-    relative motion enters the circle round the obstacle's present position."""
-    beta, _, dist, motion = cone
-    if dist <= clearance:
-        return dist - clearance
-    if motion is None:
-        e = dist * math.sin(wrap_angle(psi - beta))
-        return dist * math.cos(wrap_angle(psi - beta)) - math.sqrt(max(clearance * clearance - e * e, 0.0))
+def _moving_entry(psi, motion, dist, clearance):
+    """How far a robot heading psi goes before its motion relative to a moving obstacle enters the
+    clearance circle round the obstacle's present position: speed times the time of entry."""
     rx, ry, vx, vy, speed = motion
     wx, wy = speed * math.cos(psi) - vx, speed * math.sin(psi) - vy
     a = wx * wx + wy * wy
@@ -423,14 +416,20 @@ def _entry(psi, cone, clearance):
 
 
 def _nearest_blocking(psi, cones, clearance, lookahead):
-    """The cone blocking direction psi whose circle the ray enters first."""
+    """The cone blocking direction psi whose circle the ray enters first (negative entry: inside)."""
     best, best_entry = None, math.inf
     for cone in cones:
-        beta, half = cone[0], cone[1]
+        beta, half, dist, motion = cone
         delta = wrap_angle(psi - beta)
         if abs(delta) >= half - _ANGLE_TOL:
             continue
-        entry = _entry(psi, cone, clearance)
+        if dist <= clearance:
+            entry = dist - clearance          # inside: negative, comes first
+        elif motion is None:                  # along the ray
+            e = dist * math.sin(delta)
+            entry = dist * math.cos(delta) - math.sqrt(max(clearance * clearance - e * e, 0.0))
+        else:
+            entry = _moving_entry(psi, motion, dist, clearance)
         if entry > lookahead:
             continue
         if entry < best_entry:
