@@ -398,7 +398,7 @@ def _velocity_cone(beta, half, dist, r, vo, speed):
         return None
     lo = _heading_for(beta - half, vo, speed)
     hi = _heading_for(beta + half, vo, speed)
-    span = (hi - lo) % (2.0 * math.pi)   # P keeps the order of directions round the circle
+    span = (hi - lo) % (2.0 * math.pi)   # _heading_for keeps the order of directions round the circle
     return (wrap_angle(lo + 0.5 * span), 0.5 * span, dist, (r[0], r[1], vo[0], vo[1], speed))
 
 
