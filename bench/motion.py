@@ -807,17 +807,14 @@ def report_pose(results, k=None, img=None):
 def scenario_obstacles(n, seed, weights_file, sets=("static", "moving"), baselines=True):
     """Scenario b for the obstacle sets named in `sets` ("static", "moving"), each with its empty field
     and the straight-line baseline unless not `baselines` (then only the avoiding rows)."""
-    made = {"static": crossings(n, seed + 1, moving=False) if "static" in sets else [],
-            "moving": crossings(n, seed + 2, moving=True) if "moving" in sets else []}
     res = {}
-    for kind in ("static", "moving"):
+    for kind, offset in (("static", 1), ("moving", 2)):
         if kind in sets:
-            cases = made[kind]
-            res[f"{kind}, avoiding"] = [CrossTrial(*(c if kind == "moving" else c[:3])) for c in cases]
+            cases = crossings(n, seed + offset, moving=kind == "moving")   # a static case's speeds are None
+            res[f"{kind}, avoiding"] = [CrossTrial(*c) for c in cases]
             if baselines:
                 res[f"empty ({kind} set)"] = [CrossTrial(s, g, []) for s, g, _, _ in cases]
-                res[f"{kind}, straight line (baseline)"] = [CrossTrial(*(c if kind == "moving" else c[:3]))
-                                                            for c in cases]
+                res[f"{kind}, straight line (baseline)"] = [CrossTrial(*c) for c in cases]
 
     def run_set(g, keys):
         for key in keys:

@@ -307,27 +307,20 @@ def clearance_room(target: Sequence[float], c: float, half_extent: Optional[Tupl
 
 # ---------------------------------------------------- obstacle avoidance
 
-def _as_points(obstacles) -> list:
-    """Obstacle centres as a list of (x, y); extra columns are ignored."""
+def _as_points(obstacles, velocities: bool = False) -> list:
+    """Obstacle centres as a list of (x, y); extra columns are ignored.
+
+    velocities: (x, y, vx, vy) instead, when every row has those columns
+    (otherwise still the centres)."""
     if obstacles is None:
         return []
     if isinstance(obstacles, np.ndarray):
         if obstacles.size == 0:
             return []
         arr = obstacles if obstacles.ndim == 2 else obstacles.reshape(-1, 2)
-        return arr[:, :2].tolist()
-    return [(float(o[0]), float(o[1])) for o in obstacles]
-
-
-def _as_states(obstacles) -> Optional[list]:
-    """(x, y, vx, vy) of each obstacle if `obstacles` has velocity columns, else None."""
-    if isinstance(obstacles, np.ndarray):
-        if obstacles.ndim == 2 and obstacles.shape[1] >= 4 and len(obstacles):
-            return obstacles[:, :4].tolist()
-        return None
-    if obstacles is not None and len(obstacles) and all(len(o) >= 4 for o in obstacles):
-        return [tuple(float(v) for v in o[:4]) for o in obstacles]
-    return None
+        return arr[:, :4 if velocities and arr.shape[1] >= 4 else 2].tolist()
+    k = 4 if velocities and all(len(o) >= 4 for o in obstacles) else 2
+    return [tuple(float(v) for v in o[:k]) for o in obstacles]
 
 
 def _cones(x, y, points, clearance, lookahead, target_xy, speed=0.0):
@@ -362,7 +355,7 @@ def _cones(x, y, points, clearance, lookahead, target_xy, speed=0.0):
             half = math.asin(clearance / dist)
         beta = math.atan2(dy, dx)
         if moving:
-            cone = _velocity_cone(beta, half, dist, (dx, dy), (pt[2], pt[3]), speed)
+            cone = _velocity_cone(beta, half, dist, (dx, dy), (pt[2], pt[3]), vo, speed)
             if cone is not None:
                 cones.append(cone)
                 continue
@@ -384,7 +377,7 @@ def _heading_for(e, vo, speed):
     return math.atan2(vo[1] + s * ey, vo[0] + s * ex)
 
 
-def _velocity_cone(beta, half, dist, r, vo, speed):
+def _velocity_cone(beta, half, dist, r, vo, vo_norm, speed):
     """Beyond the paper: the still cone (beta, half) of relative directions, as headings.
 
     Relative to an obstacle moving at vo, a robot heading psi at `speed` moves
@@ -392,9 +385,10 @@ def _velocity_cone(beta, half, dist, r, vo, speed):
     direction is in the still cone. For |vo| < speed the direction turns
     monotonically with psi, so the forbidden headings are again one arc,
     between the headings of the cone's two edges (a velocity obstacle,
-    Fiorini and Shiller 1998, at one speed). None if the obstacle is too fast.
+    Fiorini and Shiller 1998, at one speed). None if the obstacle is too fast
+    (vo_norm = |vo|).
     """
-    if math.hypot(*vo) >= _VO_MAX_SPEED_RATIO * speed:
+    if vo_norm >= _VO_MAX_SPEED_RATIO * speed:
         return None
     lo = _heading_for(beta - half, vo, speed)
     hi = _heading_for(beta + half, vo, speed)
@@ -493,8 +487,7 @@ def avoid_obstacles(pose: Pose, direction: float, obstacles, clearance: float,
     """
     x, y = pose[0], pose[1]
     psi = wrap_angle(direction)
-    states = _as_states(obstacles) if speed > 0.0 else None
-    points = states if states is not None else _as_points(obstacles)
+    points = _as_points(obstacles, velocities=speed > 0.0)
     if not points or clearance <= 0.0:
         return psi
     if lookahead is None:
