@@ -26,8 +26,10 @@ Scenarios (seeded, the same trials for every configuration of a scenario):
   b  obstacles: crossings of the field (x = -1.15 -> +1.15) through 5 blue
      robots, static then moving (driven along y by sim.world.set_wheels);
      collisions per 100 crossings (centre distance < 2 R + 5 mm, from truth),
-     minimum clearance, time overhead against the empty field; baseline: the
-     same controller with obstacle_clearance 0 (a straight line).
+     minimum clearance, time overhead against the empty field, how many
+     collisions came with our robot at a side wall and how many it closed
+     faster than the other robot; baseline: the same controller with
+     obstacle_clearance 0 (a straight line).
   c  moving ball: the ball rolls at 0.3-1.5 m/s (at t = 0) from random places;
      the target is f(t) = /ball/prediction of the real BallFilterNode with
      theta* = 0 (facing +x, the goal yellow attacks, as in Fig. 3a); success =
@@ -82,6 +84,7 @@ WEIGHTS_FILE = ROOT / "config" / "motion_weights.yaml"
 POS_TOL = 0.02                       # m: "reached" (go to pose, calibration)
 ANG_TOL = math.radians(10.0)         # rad
 COLLIDE = 2.0 * ROBOT_RADIUS + 0.005  # m: centre distance of a collision
+AT_WALL = 0.03                          # m: a collision with our robot this close to a side wall is "at a wall"
 TOUCH = ROBOT_RADIUS + BALL_RADIUS + 0.005  # m: centre distance of a ball touch
 FACE_TOL = math.radians(20.0)
 AFTER_CONTACT = 4   # frames (0.13 s) after a ball contact at which the ball's direction is read (as bench/push.py)
@@ -454,7 +457,9 @@ class CrossTrial(Trial):
         self.min_dist = math.inf
         self.in_contact = [False] * len(obstacles)
         self.collisions = 0
+        self.contacts = []                  # per collision: (our robot at a side wall?, we closed faster?)
         self.obs_traj = []
+        self.prev = None                    # (our xy, their xy) of the previous frame
 
     def place(self, g, f, k):
         keep = {("blue", i) for i in range(len(self.obstacles))}
@@ -481,6 +486,17 @@ class CrossTrial(Trial):
     def begin(self, g, f):
         g.bench.target(f.ns, [self.goal])
 
+    def _contact(self, me, them, i):
+        """(our robot within AT_WALL of a side wall?, did our robot close the gap faster than the other?)"""
+        at_wall = abs(me[1]) > HALF_WIDTH - ROBOT_RADIUS - AT_WALL
+        if self.prev is None:
+            return at_wall, None
+        u = np.array([them[0] - me[0], them[1] - me[1]])
+        u /= max(np.linalg.norm(u), 1e-9)
+        ours = float(np.dot(np.array(me[:2]) - self.prev[0], u))
+        theirs = float(np.dot(np.array(them[:2]) - self.prev[1][i], -u))
+        return at_wall, ours > theirs
+
     def step(self, g, f, t):
         g.bench.target(f.ns, [self.goal])
         self._drive(g, f)
@@ -494,7 +510,9 @@ class CrossTrial(Trial):
             c = dist[i] < COLLIDE
             if c and not self.in_contact[i]:
                 self.collisions += 1
+                self.contacts.append(self._contact(me, f.theirs[i], i))
             self.in_contact[i] = c
+        self.prev = (np.array(me[:2], dtype=float), f.theirs[:n, :2].copy())
         if math.hypot(me[0] - self.goal[0], me[1] - self.goal[1]) <= POS_TOL:
             self.t_point = t
             return True
@@ -850,7 +868,8 @@ def report_obstacles(res, k=None):
                      f"{100 * min(gaps):.1f}" if gaps else "-", f"{100 * statistics.median(gaps):.1f}" if gaps else "-",
                      pct(len(reached), len(ok)), med([tr.t_point for tr in reached]),
                      med([o - 1.0 for o in over], "{:+.1%}"),
-                     sum(tr.void is not None for tr in trials)])
+                     sum(tr.void is not None for tr in trials),
+                     sum(c[0] for tr in ok for c in tr.contacts), sum(c[1] is True for tr in ok for c in tr.contacts)])
     empties = res.get("empty (static set)", []) + res.get("empty (moving set)", [])
     e_ok = [tr.t_point for tr in empties if tr.t_point]
     print(f"\n### b. Obstacles: {n} crossings per row (x -1.15 -> +1.15 m, the target within 2 cm, 8 s limit) "
@@ -858,7 +877,9 @@ def report_obstacles(res, k=None):
           f"{COLLIDE * 100:.1f} cm (truth), counted per contact event\n")
     print(table(["configuration", "crossings", "collisions / 100 crossings", "crossings with a collision",
                  "min clearance cm (surface gap, worst)", "median min clearance cm", "reached (8 s)",
-                 "median T s", "median time overhead vs empty field", "void"], rows))
+                 "median T s", "median time overhead vs empty field", "void",
+                 f"collisions at a side wall (ours within {100 * AT_WALL:.0f} cm)",
+                 "collisions our robot closed faster"], rows))
     if empties:
         print(f"\nempty field (same starts and targets): {len(e_ok)}/{len(empties)} reached, median T {med(e_ok)} s")
 
