@@ -477,13 +477,12 @@ def _passes_outside(xy, psi, cones, lookahead, bounds):
 
     It passes a cone where it comes closest to that obstacle (for a moving
     one, in the motion relative to it), at most lookahead along psi. A point
-    there outside the rectangle, and farther out than the robot is now,
-    means the way round runs into the wall (a robot already at the wall may
-    go along it).
+    there outside the rectangle means the way round squeezes between the
+    obstacle and the wall. That holds for a robot already at the wall too:
+    contact dumps showed robots that slid along the wall into such a gap.
     """
     x, y = xy
     ux, uy = math.cos(psi), math.sin(psi)
-    now = max(_outside(x, y, bounds), 0.0)
     for beta, _half, dist, motion in cones:
         if motion is None:
             travel = dist * math.cos(psi - beta)
@@ -493,7 +492,7 @@ def _passes_outside(xy, psi, cones, lookahead, bounds):
             a = wx * wx + wy * wy
             travel = speed * (rx * wx + ry * wy) / a if a > _EPS else 0.0
         travel = min(max(travel, 0.0), lookahead)
-        if _outside(x + travel * ux, y + travel * uy, bounds) > now:
+        if _outside(x + travel * ux, y + travel * uy, bounds) > 0.0:
             return True
     return False
 

@@ -590,6 +590,9 @@ def test_walls_send_the_robot_round_the_side_inside_the_field():
     low = (0.0, -0.1, 0.0), (0.5, -0.15)
     assert avoid_obstacles(*low[:1], 0.0, [low[1]], R, max_range=1.0, bounds=bounds) == \
         pytest.approx(avoid_obstacles(*low[:1], 0.0, [low[1]], R, max_range=1.0))
+    # a robot already at the wall does not squeeze between it and the obstacle either
+    assert avoid_obstacles((0.0, 0.7, 0.0), 0.0, [(0.5, 0.6)], R, max_range=1.0, bounds=bounds) < 0.0
+    assert avoid_obstacles((0.0, 0.7, 0.0), 0.0, [(0.5, 0.6)], R, max_range=1.0) > 0.0
     # a corridor too narrow for either side: the smaller turn, as without walls
     middle = (0.0, 0.0, 0.0), (0.5, 0.02)
     assert avoid_obstacles(*middle[:1], 0.0, [middle[1]], R, max_range=1.0, bounds=(1.35, 0.15)) == \
