@@ -22,7 +22,6 @@ import numpy as np  # noqa: E402
 from cmsoccer_control.motion import (  # noqa: E402
     ControlParams, TimeWeights, avoid_obstacles, control_step, intercept, time_estimate,
 )
-from cmsoccer_msgs_py.field import HALF_LENGTH, HALF_WIDTH  # noqa: E402
 
 DT, HORIZON = 1.0 / 30.0, 3.0
 K = int(round(HORIZON / DT))
@@ -33,8 +32,6 @@ OBSTACLES = np.array([(-0.5, -0.05), (-0.2, 0.05), (0.3, 0.5), (0.4, -0.5), (0.9
 # the same robots moving (velocity_obstacles: velocity cones)
 MOVING = np.hstack([OBSTACLES, np.random.default_rng(0).uniform(-0.5, 0.5, OBSTACLES.shape)])
 STATIONARY = (0.8, 0.1, 0.0)
-# wall_sides with the default wall_margin: where the robot's centre passes obstacles
-WALL_BOUNDS = ControlParams(field=(HALF_LENGTH, HALF_WIDTH), wall_margin=0.02).bounds()
 
 
 def rolling(p0, vel):
@@ -88,8 +85,6 @@ def main():
          lambda: avoid_obstacles(POSE, 0.1, OBSTACLES, 0.16, max_range=1.7), None),
         ("avoid_obstacles  9 moving (velocity cones)",
          lambda: avoid_obstacles(POSE, 0.1, MOVING, 0.16, max_range=1.7, speed=1.0), None),
-        ("avoid_obstacles  9 obstacles, wall sides",
-         lambda: avoid_obstacles(POSE, 0.1, OBSTACLES, 0.16, max_range=1.7, bounds=WALL_BOUNDS), None),
         ("time_estimate  one target", lambda: time_estimate(POSE, STATIONARY), None),
         (f"intercept  array, t*={t_tow:.2f} s", lambda: intercept(POSE, ARR_TOWARDS), 500),
         ("intercept  array, no t* (full 3 s)", lambda: intercept(POSE, ARR_AWAY), 500),

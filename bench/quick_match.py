@@ -79,7 +79,6 @@ KICK_REACH = 0.01    # m of gap between robot and ball within which the kicker r
 KICK_FACE = math.radians(40.0)   # the kicker's half-width: the ball's bearing off the robot's axis
 KICK_AIM = math.radians(30.0)    # a robot kicks only when that end points this close to its theta*
 OBSTACLE_LEAD = 0.5  # s, the motion controller's default obstacle_lead (--ctrl obstacle_lead=...)
-WALL_MARGIN = 0.02   # m, the motion controller's default wall_margin (--ctrl wall_sides=true [wall_margin=...])
 
 
 def kick_velocity(pose, ball, theta_star: float, speed: float):
@@ -112,10 +111,6 @@ def play(selector: str, seconds: float, seed: int, team_kw: dict, opponent: str 
     ctrl_kw = dict(ctrl_kw or {})
     obstacle_lead = float(ctrl_kw.pop("obstacle_lead", OBSTACLE_LEAD))
     velocity_obstacles = bool(ctrl_kw.pop("velocity_obstacles", False))
-    if ctrl_kw.pop("wall_sides", False):      # as the node's wall_sides / wall_margin (default 0.02 m)
-        ctrl_kw.setdefault("wall_margin", WALL_MARGIN)
-    else:
-        ctrl_kw.pop("wall_margin", None)
     ctrl = ControlParams(weights=weights, field=(HALF_LENGTH, HALF_WIDTH), **ctrl_kw)
     team_kw = dict(team_kw)
     paper = HysteresisSelector(float(team_kw.pop("hysteresis", 0.10)))

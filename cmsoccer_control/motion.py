@@ -154,10 +154,6 @@ class ControlParams:
     ahead_penalty      rad   beyond the paper: with velocity cones, each moving
                              obstacle a side passes close in front of counts as
                              this much more turn (prefer crossing behind it)
-    wall_margin        m     beyond the paper: with field, a way round an
-                             obstacle must pass it with the robot's centre a
-                             robot radius + wall_margin inside the walls
-                             (`avoid_obstacles` bounds); None = walls ignored
     """
 
     v_max: float = 1.0
@@ -178,14 +174,6 @@ class ControlParams:
     dt: float = 1.0 / 30.0
     horizon: float = 3.0
     ahead_penalty: float = 0.0
-    wall_margin: Optional[float] = None
-
-    def bounds(self) -> Optional[Tuple[float, float]]:
-        """The rectangle the robot's centre passes obstacles in (None: no walls)."""
-        if self.field is None or self.wall_margin is None:
-            return None
-        inset = ROBOT_RADIUS + self.wall_margin
-        return (self.field[0] - inset, self.field[1] - inset)
 
 
 @dataclass(frozen=True)
@@ -443,65 +431,29 @@ def _nearest_blocking(psi, cones, clearance, lookahead):
     return best
 
 
-def _turn_one_side(psi, side, cones, clearance, lookahead, max_iter, xy=None, bounds=None):
+def _turn_one_side(psi, side, cones, clearance, lookahead, max_iter):
     """Rotate psi monotonically (side = +1 CCW, -1 CW) past blocking cones.
 
-    Returns (direction, total turn, cleared?). With bounds (and the robot's
-    xy), a way that passes a cone it turned round outside them
-    (`_passes_outside`) has not cleared.
+    Returns (direction, total turn, cleared?).
     """
     turn = 0.0
-    turned = []
     for _ in range(max_iter):
         cone = _nearest_blocking(psi, cones, clearance, lookahead)
         if cone is None:
-            return psi, turn, bounds is None or not _passes_outside(xy, psi, turned, lookahead, bounds)
-        turned.append(cone)
+            return psi, turn, True
         beta, half = cone[0], cone[1]
         step = half - side * wrap_angle(psi - beta)     # >= 0
         turn += step
         psi = wrap_angle(beta + side * half)
         if turn > 2.0 * math.pi:
             break
-    return psi, turn, _nearest_blocking(psi, cones, clearance, lookahead) is None and (
-        bounds is None or not _passes_outside(xy, psi, turned, lookahead, bounds))
-
-
-def _outside(px, py, bounds):
-    """How far (px, py) is outside the rectangle |x| <= bounds[0], |y| <= bounds[1] (<= 0: inside)."""
-    return max(abs(px) - bounds[0], abs(py) - bounds[1])
-
-
-def _passes_outside(xy, psi, cones, lookahead, bounds):
-    """Beyond the paper: does a robot at xy heading psi pass one of `cones` outside `bounds`?
-
-    It passes a cone where it comes closest to that obstacle (for a moving
-    one, in the motion relative to it), at most lookahead along psi. A point
-    there outside the rectangle means the way round squeezes between the
-    obstacle and the wall. That holds for a robot already at the wall too:
-    contact dumps showed robots that slid along the wall into such a gap.
-    """
-    x, y = xy
-    ux, uy = math.cos(psi), math.sin(psi)
-    for beta, _half, dist, motion in cones:
-        if motion is None:
-            travel = dist * math.cos(psi - beta)
-        else:
-            rx, ry, vx, vy, speed = motion
-            wx, wy = speed * ux - vx, speed * uy - vy
-            a = wx * wx + wy * wy
-            travel = speed * (rx * wx + ry * wy) / a if a > _EPS else 0.0
-        travel = min(max(travel, 0.0), lookahead)
-        if _outside(x + travel * ux, y + travel * uy, bounds) > 0.0:
-            return True
-    return False
+    return psi, turn, _nearest_blocking(psi, cones, clearance, lookahead) is None
 
 
 def avoid_obstacles(pose: Pose, direction: float, obstacles, clearance: float,
                     lookahead: Optional[float] = None, *, max_range: Optional[float] = None,
                     target_xy: Optional[Sequence[float]] = None, max_iter: int = 6,
-                    speed: float = 0.0, ahead_penalty: float = 0.0,
-                    bounds: Optional[Tuple[float, float]] = None) -> float:
+                    speed: float = 0.0, ahead_penalty: float = 0.0) -> float:
     """Section 3.2, Fig. 4: turn theta' to theta'' tangent to a clearance circle.
 
     The ray from the robot along `direction` is blocked by an obstacle when
@@ -532,10 +484,6 @@ def avoid_obstacles(pose: Pose, direction: float, obstacles, clearance: float,
       With ahead_penalty > 0 (rad), a side that passes close in front of a
       moving obstacle (`_passes_ahead`) counts as that much more turn per
       obstacle, so the robot prefers to cross behind it.
-    * walls: with bounds (hx, hy), the rectangle |x| <= hx, |y| <= hy the
-      robot's centre should stay in, a side whose way passes an obstacle
-      outside it (`_passes_outside`) has not cleared, so the other side wins
-      if it clears; if neither does, the smaller turn, as without walls.
     """
     x, y = pose[0], pose[1]
     psi = wrap_angle(direction)
@@ -549,8 +497,8 @@ def avoid_obstacles(pose: Pose, direction: float, obstacles, clearance: float,
     cones = _cones(x, y, points, clearance, lookahead, target_xy, speed)
     if _nearest_blocking(psi, cones, clearance, lookahead) is None:
         return psi
-    ccw = _turn_one_side(psi, +1.0, cones, clearance, lookahead, max_iter, (x, y), bounds)
-    cw = _turn_one_side(psi, -1.0, cones, clearance, lookahead, max_iter, (x, y), bounds)
+    ccw = _turn_one_side(psi, +1.0, cones, clearance, lookahead, max_iter)
+    cw = _turn_one_side(psi, -1.0, cones, clearance, lookahead, max_iter)
     if ccw[2] != cw[2]:
         return ccw[0] if ccw[2] else cw[0]
     if ahead_penalty > 0.0:
@@ -753,8 +701,7 @@ def _drive(pose, goal, obstacles, params, speed, c, th1=None):
     if th1 is None:
         th1 = clearance_direction(pose, goal, clearance_room(goal, c, params.field))
     th2 = avoid_obstacles(pose, th1, obstacles, params.obstacle_clearance,
-                          max_range=d, target_xy=goal, speed=speed, ahead_penalty=params.ahead_penalty,
-                          bounds=params.bounds())
+                          max_range=d, target_xy=goal, speed=speed, ahead_penalty=params.ahead_penalty)
     if d <= _EPS:
         return 0.0, 0.0, th1, th2
     v_l, v_r = wheel_velocities_for_direction(pose[2], th2, speed)

@@ -55,9 +55,6 @@ PARAMS = [
           "cones at the commanded speed, beyond the paper) instead of leading them by obstacle_lead"),
     Param("ahead_penalty", 0.0, "with velocity_obstacles: each moving robot a way passes close in front of "
           "counts as this much more turn, rad (0 = the smaller turn, whichever side)", 0.0, 6.3),
-    Param("wall_sides", False, "dodge a robot only on a side that passes it inside the walls, if one does "
-          "(beyond the paper; needs wall_room)"),
-    Param("wall_margin", 0.02, "with wall_sides: the gap a way round a robot keeps from the walls, m", 0.0, 0.3),
     Param("horizon", 3.0, "horizon of the t* search, s", 0.1, 10.0),
 ]
 DESCRIPTION = "CMUnited-98 motion control for one robot: target (x*, y*, theta*) or f(t) -> cmd_vel"
@@ -75,7 +72,6 @@ class MotionControllerNode(Node):
                                     latency=p.latency, approach_width=p.approach_width,
                                     approach_reach=p.approach_reach, horizon=p.horizon,
                                     ahead_penalty=p.ahead_penalty,
-                                    wall_margin=p.wall_margin if p.wall_sides else None,
                                     field=(HALF_LENGTH, HALF_WIDTH) if p.wall_room else None)
         self.target_msg = None
         self.target = None         # convert.parse_target of the newest target, or its Rejected error

@@ -45,9 +45,5 @@
     velocity_obstacles: false
     # with velocity_obstacles: each moving robot a way passes close in front of counts as this much more turn, rad (0 = the smaller turn, whichever side) [0.0, 6.3]
     ahead_penalty: 0.0
-    # dodge a robot only on a side that passes it inside the walls, if one does (beyond the paper; needs wall_room)
-    wall_sides: false
-    # with wall_sides: the gap a way round a robot keeps from the walls, m [0.0, 0.3]
-    wall_margin: 0.02
     # horizon of the t* search, s [0.1, 10.0]
     horizon: 3.0

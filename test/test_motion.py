@@ -578,38 +578,6 @@ def test_ahead_penalty_prefers_crossing_behind_a_moving_robot():
         pytest.approx(avoid_obstacles(pose, 0.0, [(0.5, 0.05)], R, max_range=2.0))
 
 
-def test_walls_send_the_robot_round_the_side_inside_the_field():
-    R = 0.22
-    bounds = (1.35, 0.71)
-    pose = (0.0, 0.6, 0.0)
-    obstacle = (0.5, 0.55)                   # a little below the way: the smaller turn passes above it
-    free = avoid_obstacles(pose, 0.0, [obstacle], R, max_range=1.0)
-    walled = avoid_obstacles(pose, 0.0, [obstacle], R, max_range=1.0, bounds=bounds)
-    assert free > 0.0 and walled < 0.0       # above would pass at y ~ 0.76, beyond the wall
-    # far from the wall the bounds change nothing
-    low = (0.0, -0.1, 0.0), (0.5, -0.15)
-    assert avoid_obstacles(*low[:1], 0.0, [low[1]], R, max_range=1.0, bounds=bounds) == \
-        pytest.approx(avoid_obstacles(*low[:1], 0.0, [low[1]], R, max_range=1.0))
-    # a robot already at the wall does not squeeze between it and the obstacle either
-    assert avoid_obstacles((0.0, 0.7, 0.0), 0.0, [(0.5, 0.6)], R, max_range=1.0, bounds=bounds) < 0.0
-    assert avoid_obstacles((0.0, 0.7, 0.0), 0.0, [(0.5, 0.6)], R, max_range=1.0) > 0.0
-    # a corridor too narrow for either side: the smaller turn, as without walls
-    middle = (0.0, 0.0, 0.0), (0.5, 0.02)
-    assert avoid_obstacles(*middle[:1], 0.0, [middle[1]], R, max_range=1.0, bounds=(1.35, 0.15)) == \
-        pytest.approx(avoid_obstacles(*middle[:1], 0.0, [middle[1]], R, max_range=1.0))
-
-
-def test_walls_judge_a_moving_robot_where_the_robot_passes_it():
-    R = 0.22
-    bounds = (1.35, 0.71)
-    pose = (0.0, 0.5, 0.0)
-    up = (0.5, 0.25, 0.0, 0.5)                # crossing upwards, towards the wall
-    free = avoid_obstacles(pose, 0.0, [up], R, max_range=1.5, speed=1.0)
-    walled = avoid_obstacles(pose, 0.0, [up], R, max_range=1.5, speed=1.0, bounds=bounds)
-    assert free > 0.0 and walled < 0.0        # ahead of it would pin the robot at the wall: behind it
-    assert _closest_approach(walled, 1.0, (0.5, -0.25, 0.0, 0.5)) == pytest.approx(R, abs=2e-3)   # relative
-
-
 def test_obstacle_input_chooses_the_model():
     pose = (0.0, 0.0, 0.0)
     pts, vel = np.array([[0.5, 0.0]]), np.array([[0.0, 1.0]])

@@ -148,27 +148,6 @@ def test_velocity_obstacles_without_penalty_take_the_smaller_turn(executor, spin
     assert _turn_past_a_crossing_opponent(executor, spin, ros_context, velocity_obstacles=True) > 0.0   # ahead
 
 
-def _turn_past_an_opponent_by_the_wall(executor, spin, ctx, **params):
-    """Angular speed commanded driving along y = 0.6, near the +y wall, at an opponent a little below the way."""
-    node, world = start(executor, spin, ctx, **params)
-    me = Pose2D(0.0, 0.6, 0.0)
-    world.frame(1, me=me)
-    world.target.publish(convert.path_from_poses(0, [(1.0, 0.6, 0.0)]))
-    spin(lambda: node.target_msg is not None)
-    for k in range(2, 5):
-        ns = world.frame(k, me=me, opponent=Pose2D(0.5, 0.55, 0.0))
-        assert spin(lambda: world.cmds and convert.ns_from_stamp(world.cmds[-1].header.stamp) == ns)
-    return world.cmds[-1].twist.angular.z
-
-
-def test_wall_sides_dodge_on_the_side_away_from_the_wall(executor, spin, ros_context):
-    assert _turn_past_an_opponent_by_the_wall(executor, spin, ros_context, wall_sides=True) < 0.0
-
-
-def test_without_wall_sides_the_smaller_turn_goes_by_the_wall(executor, spin, ros_context):
-    assert _turn_past_an_opponent_by_the_wall(executor, spin, ros_context) > 0.0
-
-
 def test_params_file_loads_for_a_namespaced_controller():
     ctx = rclpy.Context()
     cfg = share_dir() / "config" / "motion_controller.yaml"
