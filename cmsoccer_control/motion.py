@@ -58,6 +58,7 @@ Trajectory = Union[Callable[[float], Sequence[float]], np.ndarray]
 _EPS = 1e-9          # m: a target closer than this is "on the robot"
 _ANGLE_TOL = 1e-9    # rad: a ray exactly tangent to a circle is not blocked
 _MIN_SPEED_FRACTION = 1e-3  # intercept speed floor, keeps it in (0, v_max]
+_TAU = 2.0 * math.pi
 
 __all__ = [
     "TimeWeights", "InterceptResult", "ControlParams", "ControlOutput",
@@ -414,7 +415,7 @@ def _nearest_blocking(psi, cones, clearance, lookahead):
     best, best_entry = None, math.inf
     for cone in cones:
         beta, half, dist, motion = cone
-        delta = wrap_angle(psi - beta)
+        delta = math.remainder(psi - beta, _TAU)   # [-pi, pi]: only |delta|, sin^2 and cos are used
         if abs(delta) >= half - _ANGLE_TOL:
             continue
         if dist <= clearance:
@@ -431,14 +432,17 @@ def _nearest_blocking(psi, cones, clearance, lookahead):
     return best
 
 
-def _turn_one_side(psi, side, cones, clearance, lookahead, max_iter):
+def _turn_one_side(psi, side, cones, clearance, lookahead, max_iter, first):
     """Rotate psi monotonically (side = +1 CCW, -1 CW) past blocking cones.
 
-    Returns (direction, total turn, cleared?).
+    first: the cone blocking psi itself (`_nearest_blocking`, known to the
+    caller). Returns (direction, total turn, cleared?).
     """
     turn = 0.0
-    for _ in range(max_iter):
-        cone = _nearest_blocking(psi, cones, clearance, lookahead)
+    cone = first
+    for i in range(max_iter):
+        if i:
+            cone = _nearest_blocking(psi, cones, clearance, lookahead)
         if cone is None:
             return psi, turn, True
         beta, half = cone[0], cone[1]
@@ -495,10 +499,11 @@ def avoid_obstacles(pose: Pose, direction: float, obstacles, clearance: float,
             max_range = math.hypot(target_xy[0] - x, target_xy[1] - y)
         lookahead = math.inf if max_range is None else max_range
     cones = _cones(x, y, points, clearance, lookahead, target_xy, speed)
-    if _nearest_blocking(psi, cones, clearance, lookahead) is None:
+    first = _nearest_blocking(psi, cones, clearance, lookahead)
+    if first is None:
         return psi
-    ccw = _turn_one_side(psi, +1.0, cones, clearance, lookahead, max_iter)
-    cw = _turn_one_side(psi, -1.0, cones, clearance, lookahead, max_iter)
+    ccw = _turn_one_side(psi, +1.0, cones, clearance, lookahead, max_iter, first)
+    cw = _turn_one_side(psi, -1.0, cones, clearance, lookahead, max_iter, first)
     if ccw[2] != cw[2]:
         return ccw[0] if ccw[2] else cw[0]
     if ahead_penalty > 0.0:
