@@ -22,7 +22,7 @@ medians are over the touched trials.
 
 Every run plays the default ControlParams first (the baseline), then each --variant
 (ControlParams overrides), and prints one table of all of them. (Commit 6e30319 had
-extra approach knobs, tried with this benchmark and removed; README "Team play".)
+extra approach knobs, tried with this benchmark and removed; docs/team_play.md, "Where a clean push sends the ball".)
 """
 from __future__ import annotations
 
