@@ -934,6 +934,7 @@ def report_ball(res, k=None, img=None):
           f"with the weights file). Ball direction: of its velocity {AFTER_CONTACT} frames after the contact, "
           "against theta* (a round robot sends the ball along the line of the centres, whatever its heading; "
           "'leaves within' counts a trial with no touch, or a ball then at rest, as a miss)")
+    report_ball_bands(res)
     if img is None:
         return
     plt = pyplot()
@@ -952,6 +953,39 @@ def report_ball(res, k=None, img=None):
     fig.savefig(img, dpi=110)
     plt.close(fig)
     progress(f"wrote {img}")
+
+
+def ball_roll(tr):
+    """(direction of roll against theta*, rad in [0, pi]; speed at t = 0, m/s) of a BallTrial."""
+    vx, vy = tr.ball0[2], tr.ball0[3]
+    return abs(wrap_angle(math.atan2(vy, vx) - tr.theta)), math.hypot(vx, vy) - BALL_DECEL * tr.settle * FRAME
+
+
+BALL_DECEL = 0.4   # m/s^2, the rolling deceleration ball_trials places the ball with
+ROLL_BANDS = [("rolling along theta* (within 60 deg)", lambda a, v: a < math.radians(60)),
+              ("rolling across theta* (60-120 deg)", lambda a, v: math.radians(60) <= a <= math.radians(120)),
+              ("rolling against theta* (over 120 deg)", lambda a, v: a > math.radians(120)),
+              ("0.3-0.7 m/s", lambda a, v: v < 0.7),
+              ("0.7-1.1 m/s", lambda a, v: 0.7 <= v < 1.1),
+              ("1.1-1.5 m/s", lambda a, v: v >= 1.1)]
+
+
+def report_ball_bands(res):
+    """Success by the ball's direction of roll against theta* and by its speed, for every controller."""
+    rows = []
+    for name, inside in ROLL_BANDS:
+        row = [name]
+        for trials in res.values():
+            band = [tr for tr in trials if tr.void is None and inside(*ball_roll(tr))]
+            row += [len(band), pct(sum(tr.success for tr in band), len(band)),
+                    pct(sum(tr.contact is not None for tr in band), len(band))]
+        rows.append(row)
+    cols = ["ball at t = 0"]
+    for label in res:
+        short = label.split(":")[0].split(",")[0]
+        cols += [f"{short}: trials", f"{short}: success", f"{short}: touched"]
+    print("\nBy the ball's roll (the same trials):\n")
+    print(table(cols, rows))
 
 
 # ------------------------------------------------------------------ scenario d
