@@ -155,9 +155,6 @@ class ControlParams:
     ahead_penalty      rad   beyond the paper: with velocity cones, each moving
                              obstacle a side passes close in front of counts as
                              this much more turn (prefer crossing behind it)
-    intercept_margin         beyond the paper: t* is the first t with
-                             intercept_margin T_hat(f(t)) <= t (`intercept`);
-                             1 = the paper
     """
 
     v_max: float = 1.0
@@ -178,7 +175,6 @@ class ControlParams:
     dt: float = 1.0 / 30.0
     horizon: float = 3.0
     ahead_penalty: float = 0.0
-    intercept_margin: float = 1.0
 
 
 @dataclass(frozen=True)
@@ -654,8 +650,7 @@ def sample_trajectory(f: Trajectory, dt: float, horizon: float) -> np.ndarray:
 
 
 def intercept(pose: Pose, f: Trajectory, weights: TimeWeights = TimeWeights(),
-              dt: float = 1.0 / 30.0, horizon: float = 3.0, v_max: float = 1.0,
-              margin: float = 1.0) -> InterceptResult:
+              dt: float = 1.0 / 30.0, horizon: float = 3.0, v_max: float = 1.0) -> InterceptResult:
     """Section 3.3: t* = min{t > 0 : T_hat(f(t)) <= t}, on the grid t = k dt.
 
     T_hat is evaluated for all samples k = 1..K at once and the first k with
@@ -666,11 +661,6 @@ def intercept(pose: Pose, f: Trajectory, weights: TimeWeights = TimeWeights(),
     time that satisfies the inequality, this only corrects the grid error
     (speed ~ v_max) unless the target is already almost reached.
     Not found: target = last sample, speed = v_max.
-
-    Beyond the paper: margin > 1 asks for margin T_hat <= t, a point the
-    robot can reach that much early, at the speed that gets there at t*
-    with margin T_hat: about v_max, arriving early with time to turn to
-    theta*. The returned t_hat stays T_hat itself. margin 1: the paper.
     """
     samples = sample_trajectory(f, dt, horizon)
     if len(samples) < 2:
@@ -678,13 +668,13 @@ def intercept(pose: Pose, f: Trajectory, weights: TimeWeights = TimeWeights(),
         return InterceptResult(None, last, False, v_max, time_estimate(pose, last, weights))
     t_hat = time_estimates(pose, samples[1:], weights)
     times = dt * np.arange(1, len(samples))
-    ok = (t_hat if margin == 1.0 else margin * t_hat) <= times + 1e-12
+    ok = t_hat <= times + 1e-12
     k = int(np.argmax(ok))
     if not ok[k]:
         last = tuple(float(v) for v in samples[-1])
         return InterceptResult(None, last, False, v_max, float(t_hat[-1]))
     t_star, th = float(times[k]), float(t_hat[k])
-    speed = min(v_max, max(v_max * margin * th / t_star, _MIN_SPEED_FRACTION * v_max))
+    speed = min(v_max, max(v_max * th / t_star, _MIN_SPEED_FRACTION * v_max))
     return InterceptResult(t_star, tuple(float(v) for v in samples[k + 1]), True, speed, th)
 
 
@@ -761,7 +751,7 @@ def final_approach(pose: Pose, target: Sequence[float], width: float, reach: flo
 
 
 def _control_moving(pose, f, obstacles, p: ControlParams) -> ControlOutput:
-    res = intercept(pose, f, p.weights, p.dt, p.horizon, p.v_max, p.intercept_margin)
+    res = intercept(pose, f, p.weights, p.dt, p.horizon, p.v_max)
     th = final_approach(pose, res.target, p.approach_width, p.approach_reach)
     v_l, v_r, th1, th2 = _drive(pose, res.target, obstacles, p, res.speed, p.c, th1=th)
     if th is not None:

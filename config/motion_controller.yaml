@@ -45,7 +45,5 @@
     velocity_obstacles: false
     # with velocity_obstacles: each moving robot a way passes close in front of counts as this much more turn, rad (0 = the smaller turn, whichever side) [0.0, 6.3]
     ahead_penalty: 0.0
-    # t* is the first t with intercept_margin T_hat(f(t)) <= t: above 1 the robot meets a moving target early enough to turn to theta* (beyond the paper; 1 = the paper) [1.0, 3.0]
-    intercept_margin: 1.0
     # horizon of the t* search, s [0.1, 10.0]
     horizon: 3.0

@@ -356,20 +356,6 @@ def ball(p0, vel):
     return lambda t: (p0[0] + vel[0] * t, p0[1] + vel[1] * t, 0.0)
 
 
-def test_intercept_margin_meets_the_target_early_at_full_speed():
-    pose = (0.0, 0.0, 0.0)
-    f = ball((1.2, 0.4), (-0.4, 0.0))
-    paper = intercept(pose, f)
-    early = intercept(pose, f, margin=1.5)
-    assert paper.found and early.found
-    assert early.t_star > paper.t_star                    # a point farther along the ball's path
-    target_hat = time_estimate(pose, early.target)
-    assert early.t_hat == pytest.approx(target_hat)       # T_hat itself, not scaled
-    assert 1.5 * target_hat <= early.t_star + 1e-12       # reachable with a third of the time to spare
-    assert early.speed == pytest.approx(1.5 * target_hat / early.t_star) and early.speed > 0.9
-    assert intercept(pose, f, margin=1.0) == paper
-
-
 def test_intercept_towards_earlier_than_away():
     pose = (0.0, 0.0, 0.0)
     towards = intercept(pose, ball((1.0, 0.0), (-0.5, 0.0)))
