@@ -155,9 +155,6 @@ class ControlParams:
     ahead_penalty      rad   beyond the paper: with velocity cones, each moving
                              obstacle a side passes close in front of counts as
                              this much more turn (prefer crossing behind it)
-    forward_moving           beyond the paper: drive to a moving target front
-                             first, never backwards (eq. 1 reverses for
-                             |alpha| > 90 deg and meets the ball with the back)
     """
 
     v_max: float = 1.0
@@ -178,7 +175,6 @@ class ControlParams:
     dt: float = 1.0 / 30.0
     horizon: float = 3.0
     ahead_penalty: float = 0.0
-    forward_moving: bool = False
 
 
 @dataclass(frozen=True)
@@ -704,12 +700,8 @@ def _turn_in_place(phi: float, theta: float, v: float) -> Tuple[float, float]:
     return -s, s
 
 
-def _drive(pose, goal, obstacles, params, speed, c, th1=None, forward=False):
-    """theta' (3.1, clearance c; or th1 as given) -> theta'' (3.2) -> eq. 1 at `speed` towards goal.
-
-    forward: never backwards; a direction more than 90 deg off the heading
-    turns the robot on the spot (eq. 1 at alpha = +-90 deg) until it is not.
-    """
+def _drive(pose, goal, obstacles, params, speed, c, th1=None):
+    """theta' (3.1, clearance c; or th1 as given) -> theta'' (3.2) -> eq. 1 at `speed` towards goal."""
     d = math.hypot(goal[0] - pose[0], goal[1] - pose[1])
     if th1 is None:
         th1 = clearance_direction(pose, goal, clearance_room(goal, c, params.field))
@@ -717,10 +709,8 @@ def _drive(pose, goal, obstacles, params, speed, c, th1=None, forward=False):
                           max_range=d, target_xy=goal, speed=speed, ahead_penalty=params.ahead_penalty)
     if d <= _EPS:
         return 0.0, 0.0, th1, th2
-    alpha = wrap_angle(th2 - pose[2])
-    ahead = th2 if not forward or abs(alpha) <= 0.5 * math.pi else pose[2] + math.copysign(0.5 * math.pi, alpha)
-    v_l, v_r = wheel_velocities_for_direction(pose[2], ahead, speed)
-    v_l, v_r = limit_turn(v_l, v_r, alpha, params.turn_gain, params.wheel_base)
+    v_l, v_r = wheel_velocities_for_direction(pose[2], th2, speed)
+    v_l, v_r = limit_turn(v_l, v_r, wrap_angle(th2 - pose[2]), params.turn_gain, params.wheel_base)
     return v_l, v_r, th1, th2
 
 
@@ -763,7 +753,7 @@ def final_approach(pose: Pose, target: Sequence[float], width: float, reach: flo
 def _control_moving(pose, f, obstacles, p: ControlParams) -> ControlOutput:
     res = intercept(pose, f, p.weights, p.dt, p.horizon, p.v_max)
     th = final_approach(pose, res.target, p.approach_width, p.approach_reach)
-    v_l, v_r, th1, th2 = _drive(pose, res.target, obstacles, p, res.speed, p.c, th1=th, forward=p.forward_moving)
+    v_l, v_r, th1, th2 = _drive(pose, res.target, obstacles, p, res.speed, p.c, th1=th)
     if th is not None:
         reason = "final_approach"
     else:

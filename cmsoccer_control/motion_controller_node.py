@@ -55,8 +55,6 @@ PARAMS = [
           "cones at the commanded speed, beyond the paper) instead of leading them by obstacle_lead"),
     Param("ahead_penalty", 0.0, "with velocity_obstacles: each moving robot a way passes close in front of "
           "counts as this much more turn, rad (0 = the smaller turn, whichever side)", 0.0, 6.3),
-    Param("forward_moving", False, "drive to a moving target front first, turning on the spot rather than "
-          "reversing (beyond the paper: eq. 1 reverses and meets the ball with the back)"),
     Param("horizon", 3.0, "horizon of the t* search, s", 0.1, 10.0),
 ]
 DESCRIPTION = "CMUnited-98 motion control for one robot: target (x*, y*, theta*) or f(t) -> cmd_vel"
@@ -73,7 +71,7 @@ class MotionControllerNode(Node):
                                     turn_gain=p.turn_gain, wheel_base=p.wheel_base, decel=p.decel,
                                     latency=p.latency, approach_width=p.approach_width,
                                     approach_reach=p.approach_reach, horizon=p.horizon,
-                                    ahead_penalty=p.ahead_penalty, forward_moving=p.forward_moving,
+                                    ahead_penalty=p.ahead_penalty,
                                     field=(HALF_LENGTH, HALF_WIDTH) if p.wall_room else None)
         self.target_msg = None
         self.target = None         # convert.parse_target of the newest target, or its Rejected error

@@ -45,7 +45,5 @@
     velocity_obstacles: false
     # with velocity_obstacles: each moving robot a way passes close in front of counts as this much more turn, rad (0 = the smaller turn, whichever side) [0.0, 6.3]
     ahead_penalty: 0.0
-    # drive to a moving target front first, turning on the spot rather than reversing (beyond the paper: eq. 1 reverses and meets the ball with the back)
-    forward_moving: false
     # horizon of the t* search, s [0.1, 10.0]
     horizon: 3.0
