@@ -75,6 +75,7 @@ from cmsoccer_msgs_py.field import (BALL_RADIUS, GOAL_WIDTH, HALF_LENGTH, HALF_W
                                     ROBOTS_PER_TEAM, wrap_angle)
 from cmsoccer_sim import referee
 from cmsoccer_sim.sim_node import SimNode
+from cmsoccer_sim.world import WorldParams
 
 NS = convert.NS
 FRAME = 1.0 / 30.0
@@ -87,6 +88,7 @@ COLLIDE = 2.0 * ROBOT_RADIUS + 0.005  # m: centre distance of a collision
 AT_WALL = 0.03                          # m: a collision with our robot this close to a side wall is "at a wall"
 TOUCH = ROBOT_RADIUS + BALL_RADIUS + 0.005  # m: centre distance of a ball touch
 FACE_TOL = math.radians(20.0)
+BALL_DECEL = WorldParams().ball_rolling_decel   # m/s^2: how ball_trials places a ball to roll at its speed at t = 0
 AFTER_CONTACT = 4   # frames (0.13 s) after a ball contact at which the ball's direction is read (as bench/push.py)
 # Off the field and outside the camera's view (the view ends at |y| ~ 0.92 m).
 BALL_PARK = (0.0, 1.25)
@@ -663,7 +665,7 @@ def ball_trials(n, seed, settle_s=12 * FRAME, limit=4.0):
     """Random (robot pose, ball placement (x, y, vx, vy) settle_s before t = 0)."""
     rng = np.random.default_rng(seed)
     out = []
-    a = 0.4
+    a = BALL_DECEL
     while len(out) < n:
         ps = np.array([rng.uniform(-1.0, 1.0), rng.uniform(-0.5, 0.5)])
         s = rng.uniform(0.3, 1.5)
@@ -961,7 +963,6 @@ def ball_roll(tr):
     return abs(wrap_angle(math.atan2(vy, vx) - tr.theta)), math.hypot(vx, vy) - BALL_DECEL * tr.settle * FRAME
 
 
-BALL_DECEL = 0.4   # m/s^2, the rolling deceleration ball_trials places the ball with
 ROLL_BANDS = [("rolling along theta* (within 60 deg)", lambda a, v: a < math.radians(60)),
               ("rolling across theta* (60-120 deg)", lambda a, v: math.radians(60) <= a <= math.radians(120)),
               ("rolling against theta* (over 120 deg)", lambda a, v: a > math.radians(120)),

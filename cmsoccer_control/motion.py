@@ -393,7 +393,7 @@ def _velocity_cone(beta, half, dist, r, vo, vo_norm, speed):
         return None
     lo = _heading_for(beta - half, vo, speed)
     hi = _heading_for(beta + half, vo, speed)
-    span = (hi - lo) % (2.0 * math.pi)   # _heading_for keeps the order of directions round the circle
+    span = (hi - lo) % _TAU   # _heading_for keeps the order of directions round the circle
     return (wrap_angle(lo + 0.5 * span), 0.5 * span, dist, (r[0], r[1], vo[0], vo[1], speed))
 
 
@@ -440,18 +440,16 @@ def _turn_one_side(psi, side, cones, clearance, lookahead, max_iter, first):
     """
     turn = 0.0
     cone = first
-    for i in range(max_iter):
-        if i:
-            cone = _nearest_blocking(psi, cones, clearance, lookahead)
+    for _ in range(max_iter):
         if cone is None:
             return psi, turn, True
         beta, half = cone[0], cone[1]
-        step = half - side * wrap_angle(psi - beta)     # >= 0
-        turn += step
+        turn += half - side * wrap_angle(psi - beta)     # >= 0
         psi = wrap_angle(beta + side * half)
-        if turn > 2.0 * math.pi:
+        cone = _nearest_blocking(psi, cones, clearance, lookahead)
+        if turn > _TAU:
             break
-    return psi, turn, _nearest_blocking(psi, cones, clearance, lookahead) is None
+    return psi, turn, cone is None
 
 
 def avoid_obstacles(pose: Pose, direction: float, obstacles, clearance: float,
