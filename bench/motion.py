@@ -963,21 +963,42 @@ def ball_roll(tr):
     return abs(wrap_angle(math.atan2(vy, vx) - tr.theta)), math.hypot(vx, vy) - BALL_DECEL * tr.settle * FRAME
 
 
-ROLL_BANDS = [("rolling along theta* (within 60 deg)", lambda a, v: a < math.radians(60)),
-              ("rolling across theta* (60-120 deg)", lambda a, v: math.radians(60) <= a <= math.radians(120)),
-              ("rolling against theta* (over 120 deg)", lambda a, v: a > math.radians(120)),
-              ("0.3-0.7 m/s", lambda a, v: v < 0.7),
-              ("0.7-1.1 m/s", lambda a, v: 0.7 <= v < 1.1),
-              ("1.1-1.5 m/s", lambda a, v: v >= 1.1)]
+def room_behind(xy, theta):
+    """m from the point xy back along -theta to the field's boundary (the wall behind it)."""
+    ux, uy = -math.cos(theta), -math.sin(theta)
+    room = math.inf
+    for p, u, h in ((xy[0], ux, HALF_LENGTH), (xy[1], uy, HALF_WIDTH)):
+        if abs(u) > 1e-12:
+            room = min(room, ((h if u > 0 else -h) - p) / u)
+    return room
+
+
+def pinned(tr):
+    """Whether the trial's ball, left alone, ends (at the trial's limit) with less than a robot's
+    diameter between it and the wall behind theta*: no robot fits behind it there."""
+    path = predict_trajectory(*tr.ball0, horizon=tr.settle * FRAME + BallTrial.limit)
+    return room_behind(path[-1], tr.theta) < 2.0 * ROBOT_RADIUS + BALL_RADIUS
+
+
+ROLL_BANDS = [("rolling along theta* (within 60 deg)", lambda tr: ball_roll(tr)[0] < math.radians(60)),
+              ("rolling across theta* (60-120 deg)",
+               lambda tr: math.radians(60) <= ball_roll(tr)[0] <= math.radians(120)),
+              ("rolling against theta* (over 120 deg)", lambda tr: ball_roll(tr)[0] > math.radians(120)),
+              ("0.3-0.7 m/s", lambda tr: ball_roll(tr)[1] < 0.7),
+              ("0.7-1.1 m/s", lambda tr: 0.7 <= ball_roll(tr)[1] < 1.1),
+              ("1.1-1.5 m/s", lambda tr: ball_roll(tr)[1] >= 1.1),
+              ("ends against the wall behind theta* (no room behind it)", pinned),
+              ("all others", lambda tr: not pinned(tr))]
 
 
 def report_ball_bands(res):
-    """Success by the ball's direction of roll against theta* and by its speed, for every controller."""
+    """Success by the ball's direction of roll against theta*, by its speed, and by where it ends,
+    for every controller."""
     rows = []
     for name, inside in ROLL_BANDS:
         row = [name]
         for trials in res.values():
-            band = [tr for tr in trials if tr.void is None and inside(*ball_roll(tr))]
+            band = [tr for tr in trials if tr.void is None and inside(tr)]
             row += [len(band), pct(sum(tr.success for tr in band), len(band)),
                     pct(sum(tr.contact is not None for tr in band), len(band))]
         rows.append(row)
@@ -985,7 +1006,8 @@ def report_ball_bands(res):
     for label in res:
         short = label.split(":")[0].split(",")[0]
         cols += [f"{short}: trials", f"{short}: success", f"{short}: touched"]
-    print("\nBy the ball's roll (the same trials):\n")
+    print("\nBy the ball's roll and where it ends (the same trials; the ball's own path, "
+          "ball_filter.predict_trajectory, at the trial's limit):\n")
     print(table(cols, rows))
 
 
