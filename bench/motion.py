@@ -963,24 +963,14 @@ def ball_roll(tr):
     return abs(wrap_angle(math.atan2(vy, vx) - tr.theta)), math.hypot(vx, vy) - BALL_DECEL * tr.settle * FRAME
 
 
-def room_behind(xy, theta):
-    """m from the point xy back along -theta to the field's boundary (the wall behind it)."""
-    ux, uy = -math.cos(theta), -math.sin(theta)
-    room = math.inf
-    for p, u, h in ((xy[0], ux, HALF_LENGTH), (xy[1], uy, HALF_WIDTH)):
-        if abs(u) > 1e-12:
-            room = min(room, ((h if u > 0 else -h) - p) / u)
-    return room
-
-
 def pinned(tr):
     """Whether the trial's ball, left alone, ends (at the trial's limit) with less than a robot's
     diameter between it and the wall behind theta*: no robot fits behind it there."""
     path = predict_trajectory(*tr.ball0, horizon=tr.settle * FRAME + BallTrial.limit)
-    return room_behind(path[-1], tr.theta) < 2.0 * ROBOT_RADIUS + BALL_RADIUS
+    return M.room_behind(path[-1], tr.theta, (HALF_LENGTH, HALF_WIDTH)) < 2.0 * ROBOT_RADIUS + BALL_RADIUS
 
 
-ROLL_BANDS = [("rolling along theta* (within 60 deg)", lambda tr: ball_roll(tr)[0] < math.radians(60)),
+BALL_BANDS = [("rolling along theta* (within 60 deg)", lambda tr: ball_roll(tr)[0] < math.radians(60)),
               ("rolling across theta* (60-120 deg)",
                lambda tr: math.radians(60) <= ball_roll(tr)[0] <= math.radians(120)),
               ("rolling against theta* (over 120 deg)", lambda tr: ball_roll(tr)[0] > math.radians(120)),
@@ -995,7 +985,7 @@ def report_ball_bands(res):
     """Success by the ball's direction of roll against theta*, by its speed, and by where it ends,
     for every controller."""
     rows = []
-    for name, inside in ROLL_BANDS:
+    for name, inside in BALL_BANDS:
         row = [name]
         for trials in res.values():
             band = [tr for tr in trials if tr.void is None and inside(tr)]

@@ -63,7 +63,7 @@ _TAU = 2.0 * math.pi
 __all__ = [
     "TimeWeights", "InterceptResult", "ControlParams", "ControlOutput",
     "wheel_velocities_for_direction", "wheel_velocities", "limit_turn", "stop_speed", "clearance_direction",
-    "clearance_room",
+    "room_behind", "clearance_room",
     "avoid_obstacles", "obstacle_velocities", "lead_obstacles", "obstacle_input", "time_estimate", "time_estimates", "sample_trajectory",
     "intercept", "final_approach", "control_step", "twist_from_wheels", "wheels_from_twist",
 ]
@@ -285,6 +285,17 @@ def clearance_direction(pose: Pose, target: Sequence[float], c: float) -> float:
     return wrap_angle(theta + math.copysign(min(abs(gamma), math.atan2(c, d)), gamma))
 
 
+def room_behind(xy: Sequence[float], theta: float, half_extent: Tuple[float, float]) -> float:
+    """m from the point xy back along -theta to the edge of the field |x| <= half_extent[0],
+    |y| <= half_extent[1] (the wall behind a target facing theta)."""
+    ux, uy = -math.cos(theta), -math.sin(theta)
+    room = math.inf
+    for p, u, h in ((xy[0], ux, half_extent[0]), (xy[1], uy, half_extent[1])):
+        if abs(u) > 1e-12:
+            room = min(room, ((h if u > 0 else -h) - p) / u)
+    return room
+
+
 def clearance_room(target: Sequence[float], c: float, half_extent: Optional[Tuple[float, float]],
                    c_min: float = 0.10) -> float:
     """Beyond the paper: c limited by the room behind the target.
@@ -298,12 +309,7 @@ def clearance_room(target: Sequence[float], c: float, half_extent: Optional[Tupl
     """
     if half_extent is None:
         return c
-    ux, uy = -math.cos(target[2]), -math.sin(target[2])
-    room = math.inf
-    for p, u, h in ((target[0], ux, half_extent[0]), (target[1], uy, half_extent[1])):
-        if abs(u) > 1e-12:
-            room = min(room, ((h if u > 0 else -h) - p) / u)
-    return min(c, max(c_min, room - ROBOT_RADIUS))
+    return min(c, max(c_min, room_behind(target, target[2], half_extent) - ROBOT_RADIUS))
 
 
 # ---------------------------------------------------- obstacle avoidance

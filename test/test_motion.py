@@ -13,6 +13,7 @@ from cmsoccer_control.motion import (
     avoid_obstacles,
     clearance_direction,
     clearance_room,
+    room_behind,
     control_step,
     final_approach,
     intercept,
@@ -606,6 +607,16 @@ def test_control_step_final_approach_drives_along_theta_star():
     assert out.reason == "final_approach" and out.theta_prime == pytest.approx(0.0)
     assert out.v_l == pytest.approx(out.v_r) and out.v_l > 0             # straight on, facing theta*
     assert control_step((0.8, 0.03, 0.0), f, (), ControlParams(approach_width=0.0)).reason != "final_approach"
+
+
+def test_room_behind_is_the_distance_back_to_the_wall():
+    field = (1.37, 0.76)
+    assert room_behind((0.0, 0.0), 0.0, field) == pytest.approx(1.37)            # back along -x
+    assert room_behind((-1.2, 0.3), 0.0, field) == pytest.approx(0.17)
+    assert room_behind((0.0, -0.5), math.pi / 2, field) == pytest.approx(0.26)   # back along -y
+    assert room_behind((1.0, 0.0), math.pi, field) == pytest.approx(0.37)        # back along +x
+    # diagonal: the nearer of the two walls along the ray
+    assert room_behind((0.0, 0.0), math.pi / 4, field) == pytest.approx(0.76 * math.sqrt(2.0))
 
 
 def test_clearance_room_limits_c_against_a_wall_behind_the_target():
