@@ -403,11 +403,18 @@ def _velocity_cone(beta, half, dist, r, vo, vo_norm, speed):
     return (wrap_angle(lo + 0.5 * span), 0.5 * span, dist, (r[0], r[1], vo[0], vo[1], speed))
 
 
+def _relative_velocity(psi, motion):
+    """(wx, wy): the velocity of a robot heading psi relative to the moving obstacle of `motion`
+    (its row (rx, ry, vx, vy, speed) of `_velocity_cone`)."""
+    _, _, vx, vy, speed = motion
+    return speed * math.cos(psi) - vx, speed * math.sin(psi) - vy
+
+
 def _moving_entry(psi, motion, dist, clearance):
     """How far a robot heading psi goes before its motion relative to a moving obstacle enters the
     clearance circle round the obstacle's present position: speed times the time of entry."""
-    rx, ry, vx, vy, speed = motion
-    wx, wy = speed * math.cos(psi) - vx, speed * math.sin(psi) - vy
+    rx, ry, speed = motion[0], motion[1], motion[4]
+    wx, wy = _relative_velocity(psi, motion)
     a = wx * wx + wy * wy
     b = wx * rx + wy * ry
     disc = b * b - a * (dist * dist - clearance * clearance)
@@ -527,7 +534,7 @@ def _passes_ahead(psi, cones, clearance, lookahead):
         if motion is None:
             continue
         rx, ry, vx, vy, speed = motion
-        wx, wy = speed * math.cos(psi) - vx, speed * math.sin(psi) - vy
+        wx, wy = _relative_velocity(psi, motion)
         a = wx * wx + wy * wy
         if a <= _EPS:
             continue
