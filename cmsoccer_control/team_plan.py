@@ -22,7 +22,9 @@ goal theta* points straight away from our goal; a ball in our defense area
 (`area_depth` x 2 `area_half_width`) is the goalie's, the field players wait
 outside it; `goalie_predict` puts the goalie where the ball's path crosses
 its line; `shoot_at_meeting` aims and values each attacker's shot from where it
-will meet the ball (`meeting_points`) rather than from the ball now.
+will meet the ball (`meeting_points`) rather than from the ball now; `shoot_sections`
+lets each attacker's shot take whichever of the ball's aims (any open section, or a post
+of a blocked goal) has the highest Pr_shoot / T_hat.
 
 A target is either a stationary (x*, y*, theta*) tuple or an (N, 3) array
 f(k DT), k = 0..N-1 (a trajectory, as `motion.control_step` takes it).
@@ -63,6 +65,7 @@ class TeamParams:
     area_half_width: float = 0.45
     goalie_predict: bool = True
     shoot_at_meeting: bool = False
+    shoot_sections: bool = False
 
     def __post_init__(self) -> None:
         if self.selector not in SELECTORS:
@@ -208,7 +211,8 @@ def plan_frame(poses: Mapping[int, Sequence[float]], path: np.ndarray, opponents
     meeting = (meeting_points(attackers, path, goal, opponents, weights, prob, params.horizon)
                if params.shoot_at_meeting and attackers else None)
     cands = enumerate_candidates(attackers, ball, goal, opponents, t_hat, prob,
-                                 lead=params.pass_lead, meeting=meeting) if attackers else []
+                                 lead=params.pass_lead, meeting=meeting,
+                                 sections=params.shoot_sections) if attackers else []
     chosen = select(cands, attackers, params.selector, paper)
     active = receiver = None
     targets: dict = {}

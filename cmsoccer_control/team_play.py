@@ -195,6 +195,45 @@ def shoot_direction(ball, goal: Goal, opponents, robot_radius: float = ROBOT_RAD
                    sections=sections)
 
 
+def shot_aims(ball, goal: Goal, aim: ShotAim, post_margin: float = 2 * BALL_RADIUS
+              ) -> list[tuple[float, float]]:
+    """Every direction a shot from `ball` may take, as (theta, open width w), beyond the paper.
+
+    `aim` is `shoot_direction(ball, ...)`; its own (theta*, width) comes first. With the goal
+    open, the bisector of every other open section follows, with that section's width. With the
+    goal fully blocked every aim at the mouth is as blocked (w = 0): the goal centre and a point
+    `post_margin` inside either post, so that a robot on one side may push at the near post
+    rather than come round to the centre. A ball on or behind the goal line has only `aim`.
+    """
+    out = [(aim.theta_star, aim.width)]
+    bx, by = _xy(ball)
+    if _goal_outward_sign(goal) * (bx - goal.x) >= 0.0:
+        return out
+    if aim.blocked:
+        half = 0.5 * (goal.y_high - goal.y_low) - float(post_margin)
+        cy = goal.centre[1]
+        others = [(math.atan2(cy + dy - by, goal.x - bx), 0.0) for dy in (-half, half)]
+    else:
+        others = [(wrap_angle(0.5 * (lo + hi)), hi - lo) for lo, hi in aim.sections]
+    out += [(th, w) for th, w in others if abs(wrap_angle(th - aim.theta_star)) > 1e-9]
+    return out
+
+
+def best_aim(values: Sequence[float], margin: float = 0.10) -> int:
+    """Index of the aim to shoot at, given each aim's Pr_shoot / T_hat (`shot_aims` order).
+
+    The first (the paper's theta*) unless another's value exceeds (1 + margin) times its value:
+    the largest such one (ties to the lower index). The margin keeps a robot from flapping
+    between two aims of nearly the same value. Non-finite values count as 0.
+    """
+    v = [x if math.isfinite(x) else 0.0 for x in values]
+    best = 0
+    for i in range(1, len(v)):
+        if v[i] > (1.0 + margin) * v[0] and v[i] > v[best]:
+            best = i
+    return best
+
+
 # ---------------------------------------------------------------------------
 # 4.1 passing
 # ---------------------------------------------------------------------------
@@ -559,7 +598,8 @@ TimeFn = Callable[[int, tuple, float], float]
 def enumerate_candidates(attackers: Mapping[int, Sequence[float]], ball, goal: Goal, opponents,
                          t_hat_fn: TimeFn, params: ProbabilityParams = ProbabilityParams(), *,
                          lead: float = 0.05, min_time: float = 1.0 / 30.0,
-                         meeting: Optional[Mapping[int, Sequence[float]]] = None) -> list[Candidate]:
+                         meeting: Optional[Mapping[int, Sequence[float]]] = None,
+                         sections: bool = False) -> list[Candidate]:
     """All n^2 choices of paper 4.2 for n attackers, with their estimates.
 
     Order: attackers by ascending id; for each, its shot then its passes to
@@ -588,6 +628,11 @@ def enumerate_candidates(attackers: Mapping[int, Sequence[float]], ball, goal: G
     then aimed and its Pr_shoot taken from there instead of from the ball's present position,
     and its T_hat is taken with that aim. A meeting point on or behind the goal line (a ball
     already going in, where Pr_shoot is 0) is ignored: the ball's own shot is kept.
+
+    `sections` (beyond the paper): an attacker without a meeting point takes, of the ball's
+    `shot_aims`, the one with the highest Pr_shoot / T_hat (`best_aim`, 10 % margin): the
+    bisector of another open section, or with the goal blocked a post, when the robot reaches
+    the ball that much sooner for it. Its Pr_shoot is that aim's width at the ball's distance.
     """
     ball_xy = _xy(ball)
     opp = _opponent_array(opponents)
@@ -601,6 +646,12 @@ def enumerate_candidates(attackers: Mapping[int, Sequence[float]], ball, goal: G
     pos = {a: _xy(attackers[a]) for a in ids}
     shot_from_ball = shoot_direction(ball_xy, goal, opp, robot_radius=r_opp)
     pr_ball = _pr_shoot_from_aim(shot_from_ball, ball_xy, goal, params)
+    aims = []                                        # (theta, Pr_shoot) of the ball's shot_aims
+    if sections:
+        _, dist = shot_features(ball_xy, goal, shot_from_ball)
+        if not math.isnan(dist):
+            aims = [(th, pr_ball if k == 0 else pr_shoot_from(w, dist, params))
+                    for k, (th, w) in enumerate(shot_aims(ball_xy, goal, shot_from_ball))]
     shot_from = {a: shoot_direction(pos[a], goal, opp, robot_radius=r_opp) for a in ids}
     pr_from = {a: _pr_shoot_from_aim(shot_from[a], pos[a], goal, params) for a in ids}
 
@@ -619,8 +670,13 @@ def enumerate_candidates(attackers: Mapping[int, Sequence[float]], ball, goal: G
         if meet is not None and _goal_outward_sign(goal) * (meet[0] - goal.x) < 0.0:
             aim = shoot_direction(meet, goal, opp, robot_radius=r_opp)
             th, pr = aim.theta_star, _pr_shoot_from_aim(aim, meet, goal, params)
+        t_a = timed(a, ball_xy, th)
+        if sections and meet is None and aims:
+            times = [t_a] + [timed(a, ball_xy, th_i) for th_i, _ in aims[1:]]
+            k = best_aim([p / t if t > 0 else 0.0 for (_, p), t in zip(aims, times)])
+            (th, pr), t_a = aims[k], times[k]
         out.append(Candidate(attacker=a, action="shoot", receiver=None, pr_pass=None,
-                             pr_shoot=pr, t_hat=timed(a, ball_xy, th), theta_star=th))
+                             pr_shoot=pr, t_hat=t_a, theta_star=th))
         for b in ids:
             if b == a:
                 continue

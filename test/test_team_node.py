@@ -68,7 +68,7 @@ def test_node_defaults_are_the_pure_team_defaults():
     defaults = {p.name: p.default for p in team_node.PARAMS}
     tp = team_plan.TeamParams()
     for f in ("selector", "goalie_id", "pass_lead", "horizon", "pressers", "clear_radius", "area_depth",
-              "area_half_width", "goalie_predict", "shoot_at_meeting"):
+              "area_half_width", "goalie_predict", "shoot_at_meeting", "shoot_sections"):
         assert defaults[f] == getattr(tp, f), f
 
 

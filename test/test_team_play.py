@@ -10,15 +10,18 @@ from cmsoccer_control.team_play import (
     ProbabilityParams,
     ShotAim,
     action_values,
+    best_aim,
     enumerate_candidates,
     lane_gaps,
     pass_back,
     pass_direction,
     pr_pass,
     pr_shoot,
+    pr_shoot_from,
     select_action,
     select_with_hysteresis,
     shoot_direction,
+    shot_aims,
 )
 from cmsoccer_msgs_py.field import BALL_RADIUS, HALF_LENGTH, ROBOT_RADIUS, goal_attacked_by, wrap_angle
 
@@ -285,6 +288,80 @@ def test_probability_params_from_dict():
         ProbabilityParams.from_dict({"shoot_max": 1.5})
     with pytest.raises(ValueError):
         ProbabilityParams.from_dict({"pass_lane_width": "wide"})
+
+
+# ---------------------------------------------------------------- every aim of a shot (beyond the paper)
+
+def test_shot_aims_open_goal_every_section_widest_first():
+    ball, opp = (0.5, 0.0), (1.0, 0.05)
+    aim = shoot_direction(ball, YELLOW_GOAL, [opp])
+    (a0, a1), (b0, b1) = analytic_sections(ball, YELLOW_GOAL, [opp])
+    aims = shot_aims(ball, YELLOW_GOAL, aim)
+    assert aims[0] == (aim.theta_star, aim.width)
+    assert len(aims) == 2
+    assert aims[1][0] == pytest.approx(0.5 * (b0 + b1), abs=1e-12) and aims[1][1] == pytest.approx(b1 - b0)
+    # no opponent: the one section is theta* itself
+    assert shot_aims(ball, YELLOW_GOAL, shoot_direction(ball, YELLOW_GOAL, [])) == [
+        (shoot_direction(ball, YELLOW_GOAL, []).theta_star, shoot_direction(ball, YELLOW_GOAL, []).width)]
+
+
+@pytest.mark.parametrize("goal", [YELLOW_GOAL, BLUE_GOAL])
+def test_shot_aims_blocked_goal_centre_and_inside_both_posts(goal):
+    s = 1.0 if goal is YELLOW_GOAL else -1.0
+    ball = (s * 0.8, 0.1)
+    wall = [(s * 1.0, y) for y in np.arange(-0.4, 0.41, 0.1)]
+    aim = shoot_direction(ball, goal, wall)
+    aims = shot_aims(ball, goal, aim, post_margin=0.02)
+    assert aim.blocked and len(aims) == 3 and all(w == 0.0 for _, w in aims)
+    assert aims[0][0] == aim.theta_star
+    # each other aim crosses the goal line 0.02 m inside a post
+    for th, _ in aims[1:]:
+        y = ball[1] + (goal.x - ball[0]) * math.tan(th)
+        assert min(abs(y - goal.y_low), abs(y - goal.y_high)) == pytest.approx(0.02, abs=1e-9)
+    # a ball on or behind the goal line has only its own aim
+    behind = (goal.x + s * 0.01, 0.0)
+    assert shot_aims(behind, goal, shoot_direction(behind, goal, wall)) == [
+        (shoot_direction(behind, goal, wall).theta_star, 0.0)]
+
+
+def test_best_aim_keeps_theta_star_unless_clearly_better():
+    assert best_aim([1.0]) == 0
+    assert best_aim([1.0, 1.09, 1.05]) == 0            # within the 10 % margin
+    assert best_aim([1.0, 1.2, 1.3]) == 2              # the best of those beyond it
+    assert best_aim([1.0, 1.3, 1.3]) == 1              # ties to the lower index
+    assert best_aim([1.0, 1.05], margin=0.0) == 1
+    assert best_aim([0.0, 0.1]) == 1 and best_aim([math.nan, 0.1]) == 1 and best_aim([1.0, math.inf]) == 0
+
+
+def test_enumerate_sections_lets_a_robot_shoot_the_near_section():
+    """Robot 2 stands on the narrow side of the opponent: with sections its shot takes that
+    section's bisector when reaching the ball for it is more than 10 % worth its lower Pr_shoot."""
+    ball, opps = (0.5, 0.0), [(1.0, 0.02)]
+    attackers = {1: (0.2, -0.3, 0.0), 2: (0.2, 0.3, 0.0)}
+    aim = shoot_direction(ball, YELLOW_GOAL, opps)
+    aims = shot_aims(ball, YELLOW_GOAL, aim)
+    side = {1: -1.0, 2: 1.0}
+
+    def t_hat(a, point, theta):     # 1 s, and 1 s more for a shot aimed to the robot's far side
+        return 1.0 + (1.0 if side[a] * theta < 0.0 else 0.0)
+    plain = enumerate_candidates(attackers, ball, YELLOW_GOAL, opps, t_hat, ProbabilityParams())
+    cands = enumerate_candidates(attackers, ball, YELLOW_GOAL, opps, t_hat, ProbabilityParams(), sections=True)
+    shot = {c.attacker: c for c in cands if c.action == "shoot"}
+    assert aim.theta_star < 0.0 < aims[1][0]
+    assert shot[1] == next(c for c in plain if c.action == "shoot" and c.attacker == 1)
+    d = math.dist(ball, YELLOW_GOAL.centre)
+    assert shot[2].theta_star == aims[1][0] and shot[2].t_hat == 1.0
+    assert shot[2].pr_shoot == pytest.approx(pr_shoot_from(aims[1][1], d))
+    assert shot[2].pr_shoot < shot[1].pr_shoot
+    # a narrower near section is not worth it: 0.05 m off centre it is 0.28 against 0.62 / 2
+    far = [(1.0, 0.05)]
+    shot = {c.attacker: c for c in enumerate_candidates(attackers, ball, YELLOW_GOAL, far, t_hat,
+                                                        ProbabilityParams(), sections=True) if c.action == "shoot"}
+    assert shot[2].theta_star == shoot_direction(ball, YELLOW_GOAL, far).theta_star and shot[2].t_hat == 2.0
+    assert [c for c in cands if c.action == "pass"] == [c for c in plain if c.action == "pass"]
+    # with sections off the same call is the paper's
+    assert enumerate_candidates(attackers, ball, YELLOW_GOAL, opps, t_hat, ProbabilityParams(),
+                                sections=False) == plain
 
 
 # ---------------------------------------------------------------- enumeration
