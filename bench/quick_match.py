@@ -16,7 +16,10 @@ whole graph is bench/match.py's. One match is chaotic (a different choice in
 one frame gives a different match): read the mean goal difference over many
 seeds and its standard error, which the last table prints. --from-output
 plays nothing: it reads the per-match tables that earlier runs printed
-(saved output) and prints their totals and chart together.
+(saved output) and prints their totals and chart together; a file without
+them is read from its finished-match progress lines (a saved stderr, under a
+`# at COMMIT: command` header that gives --minutes). Ctrl-C or SIGTERM stops
+a run and it prints the tables of the matches it has finished.
 --outcomes also prints, per selector, the predicted Pr_pass and Pr_shoot of the
 passes and shots the active robot carried out against what became of them
 (received, kept by the team, scored; match_stats.decision_outcomes): the data
@@ -39,6 +42,7 @@ import csv
 import dataclasses
 import math
 import re
+import signal
 import statistics
 import time
 from concurrent.futures import ProcessPoolExecutor
@@ -358,23 +362,85 @@ def _one(args) -> dict:
     return r
 
 
+# a finished match's progress line (`_one`): "[hh:mm:ss] paper seed 641: 2-3 in 53 s wall; chosen: ..."
+PROGRESS_LINE = re.compile(r"^\[[0-9:]+\] (\w+) seed (\d+): (\d+)-(\d+) in ([0-9.]+) s wall")
+
+
+def rows_from_progress(text: str) -> list:
+    """The per-match rows of a run's finished-match progress lines: selector, seed, the score and
+    the wall seconds; the columns those lines do not carry are empty."""
+    rows = []
+    for line in text.splitlines():
+        m = PROGRESS_LINE.match(line.strip())
+        if m:
+            sel, seed, gf, ga, wall = m.groups()
+            rows.append([sel, seed, gf, ga, "", "", "", "", "", "", "", wall])
+    return rows
+
+
+def play_all(jobs: list, workers: int = 1, one=None) -> tuple[list, int]:
+    """Play `jobs` with `one` (default `_one`) on `workers` processes, keeping what finishes.
+
+    Ctrl-C (or SIGTERM, which `main` turns into it) stops the run: the matches finished by then
+    are returned, in job order, with the number of jobs left unplayed, so that a long run stopped
+    early still prints its tables. Returns (results, unplayed)."""
+    one = _one if one is None else one
+    done: dict = {}
+    if workers <= 1:
+        try:
+            for i, job in enumerate(jobs):
+                done[i] = one(job)
+        except KeyboardInterrupt:
+            pass
+        return [done[i] for i in sorted(done)], len(jobs) - len(done)
+    pool = ProcessPoolExecutor(workers)
+    futures = [pool.submit(one, job) for job in jobs]
+    try:
+        for i, f in enumerate(futures):
+            done[i] = f.result()
+    except KeyboardInterrupt:
+        for i, f in enumerate(futures):
+            if i not in done and f.done() and not f.cancelled() and f.exception() is None:
+                done[i] = f.result()
+    finally:
+        pool.shutdown(wait=False, cancel_futures=True)
+    return [done[i] for i in sorted(done)], len(jobs) - len(done)
+
+
+def _stop(signum, frame):
+    raise KeyboardInterrupt
+
+
 def rows_from_output(paths) -> tuple[list, list, float]:
     """The per-match rows earlier runs printed (their first table), the scores in them as results,
     and the match length (s) they state; files of different match lengths, or the same
-    (selector, seed) twice, are refused."""
+    (selector, seed) twice, are refused.
+
+    A run stopped before its tables (older runs printed them only at the end) is read from its
+    progress lines, the saved stderr: a file with no per-match table but finished-match progress
+    lines gives those matches, with the match length taken from the `--minutes M` of the command
+    its header states (`# at COMMIT: python bench/quick_match.py --minutes M ...`)."""
     rows, results, minutes = [], [], set()
     for path in paths:
         text = open(path).read()
         m = re.search(r"^([0-9.]+) sim minutes per match", text, re.M)
-        if m is None:
-            raise SystemExit(f"{path}: no '... sim minutes per match' line (not a finished quick_match run)")
-        minutes.add(float(m.group(1)))
+        found = []
         for line in text.splitlines():
             cells = [c.strip() for c in line.strip().strip("|").split("|")]
             if len(cells) == 12 and cells[1].isdigit():
-                rows.append(cells)
-                results.append(dict(selector=cells[0], seed=int(cells[1]),
-                                    score={"yellow": int(cells[2]), "blue": int(cells[3])}))
+                found.append(cells)
+        if not found:
+            found = rows_from_progress(text)
+            if m is None:
+                m = re.search(r"^#.*quick_match\.py.*--minutes ([0-9.]+)", text, re.M)
+        if m is None:
+            raise SystemExit(f"{path}: no '... sim minutes per match' line (not a finished quick_match run), "
+                             "nor a header with the command's --minutes")
+        minutes.add(float(m.group(1)))
+        for cells in found:
+            rows.append(cells)
+            results.append(dict(selector=cells[0], seed=int(cells[1]),
+                                score={"yellow": int(cells[2]), "blue": int(cells[3])}))
     if len(minutes) != 1:
         raise SystemExit(f"the files state different match lengths: {sorted(minutes)} min")
     keys = [(r["selector"], r["seed"]) for r in results]
@@ -383,8 +449,10 @@ def rows_from_output(paths) -> tuple[list, list, float]:
     if not results:
         raise SystemExit(f"no per-match rows in {', '.join(paths)}")
     duration = minutes.pop() * 60.0
-    for r in results:
+    for r, cells in zip(results, rows):
         r["duration"] = duration
+        if cells[4] == "":                        # a progress line's row: its diff per 10 min
+            cells[4] = f"{per_10_min(r):+.1f}"
     return rows, results, duration
 
 
@@ -432,11 +500,13 @@ def main():
     else:
         jobs = [(sel, a.minutes * 60, seed, team_kw, a.opponent, ctrl_kw, prob_kw, a.plot_goals, a.kick, a.kick_by)
                 for sel in sels for seed in seeds]
-        if a.jobs > 1:
-            with ProcessPoolExecutor(a.jobs) as pool:
-                results = list(pool.map(_one, jobs))
-        else:
-            results = [_one(j) for j in jobs]
+        signal.signal(signal.SIGTERM, _stop)
+        results, unplayed = play_all(jobs, a.jobs)
+        if unplayed:
+            progress(f"STOPPED: {len(results)} of {len(jobs)} matches finished; the tables below are theirs")
+            print(f"STOPPED: {len(results)} of {len(jobs)} matches finished, {unplayed} not played")
+        if not results:
+            raise SystemExit("stopped before any match finished")
         rows = []
         for r in results:
             st, gf, ga = r["stats"], r["score"]["yellow"], r["score"]["blue"]
