@@ -117,7 +117,7 @@ class ShotAim:
     blocked: True when no open section is left.
     sections: every open section as (start, end) field-frame angles with
         start counter-clockwise-before end (end may exceed pi by wrap; use
-        `wrap_angle` to display). For plotting Fig. 6; not needed otherwise.
+        `wrap_angle` to display). For plotting Fig. 6 and for `shot_aims`.
     """
 
     theta_star: float
@@ -629,10 +629,12 @@ def enumerate_candidates(attackers: Mapping[int, Sequence[float]], ball, goal: G
     and its T_hat is taken with that aim. A meeting point on or behind the goal line (a ball
     already going in, where Pr_shoot is 0) is ignored: the ball's own shot is kept.
 
-    `sections` (beyond the paper): an attacker without a meeting point takes, of the ball's
-    `shot_aims`, the one with the highest Pr_shoot / T_hat (`best_aim`, 10 % margin): the
-    bisector of another open section, or with the goal blocked a post, when the robot reaches
-    the ball that much sooner for it. Its Pr_shoot is that aim's width at the ball's distance.
+    `sections` (beyond the paper): an attacker whose shot is the ball's (no `meeting` point, or
+    one that is ignored) takes, of the ball's `shot_aims`, the one with the highest Pr_shoot /
+    T_hat (`best_aim`, 10 % margin): the bisector of another open section, or with the goal
+    blocked a post, when the robot reaches the ball that much sooner for it. Its Pr_shoot is
+    that aim's width at the ball's distance. An attacker whose shot is aimed from its meeting
+    point keeps that aim.
     """
     ball_xy = _xy(ball)
     opp = _opponent_array(opponents)
@@ -646,11 +648,11 @@ def enumerate_candidates(attackers: Mapping[int, Sequence[float]], ball, goal: G
     pos = {a: _xy(attackers[a]) for a in ids}
     shot_from_ball = shoot_direction(ball_xy, goal, opp, robot_radius=r_opp)
     pr_ball = _pr_shoot_from_aim(shot_from_ball, ball_xy, goal, params)
-    aims = []                                        # (theta, Pr_shoot) of the ball's shot_aims
+    choices = []                                     # (theta, Pr_shoot) of each of the ball's shot_aims
     if sections:
         _, dist = shot_features(ball_xy, goal, shot_from_ball)
         if not math.isnan(dist):
-            aims = [(th, pr_ball if k == 0 else pr_shoot_from(w, dist, params))
+            choices = [(th, pr_ball if k == 0 else pr_shoot_from(w, dist, params))
                     for k, (th, w) in enumerate(shot_aims(ball_xy, goal, shot_from_ball))]
     shot_from = {a: shoot_direction(pos[a], goal, opp, robot_radius=r_opp) for a in ids}
     pr_from = {a: _pr_shoot_from_aim(shot_from[a], pos[a], goal, params) for a in ids}
@@ -667,14 +669,15 @@ def enumerate_candidates(attackers: Mapping[int, Sequence[float]], ball, goal: G
     for a in ids:
         th, pr = shot_from_ball.theta_star, pr_ball
         meet = _xy(meeting[a]) if meeting is not None and a in meeting else None
-        if meet is not None and _goal_outward_sign(goal) * (meet[0] - goal.x) < 0.0:
+        from_meeting = meet is not None and _goal_outward_sign(goal) * (meet[0] - goal.x) < 0.0
+        if from_meeting:
             aim = shoot_direction(meet, goal, opp, robot_radius=r_opp)
             th, pr = aim.theta_star, _pr_shoot_from_aim(aim, meet, goal, params)
         t_a = timed(a, ball_xy, th)
-        if sections and meet is None and aims:
-            times = [t_a] + [timed(a, ball_xy, th_i) for th_i, _ in aims[1:]]
-            k = best_aim([p / t if t > 0 else 0.0 for (_, p), t in zip(aims, times)])
-            (th, pr), t_a = aims[k], times[k]
+        if choices and not from_meeting:
+            times = [t_a] + [timed(a, ball_xy, th_i) for th_i, _ in choices[1:]]
+            k = best_aim([p / t if t > 0 else 0.0 for (_, p), t in zip(choices, times)])
+            (th, pr), t_a = choices[k], times[k]
         out.append(Candidate(attacker=a, action="shoot", receiver=None, pr_pass=None,
                              pr_shoot=pr, t_hat=t_a, theta_star=th))
         for b in ids:

@@ -6,7 +6,8 @@ import pytest
 
 from cmsoccer_control import roles, team_plan
 from cmsoccer_control.motion import TimeWeights, intercept
-from cmsoccer_control.team_play import HysteresisSelector, ProbabilityParams, pr_pass, pr_shoot, shoot_direction
+from cmsoccer_control.team_play import (HysteresisSelector, ProbabilityParams, pr_pass, pr_shoot, shoot_direction,
+                                        shot_aims)
 from cmsoccer_msgs_py.field import GOAL_WIDTH, HALF_LENGTH, goal_attacked_by
 
 W = TimeWeights(w_d=1.15, w_alpha=0.36, w_gamma=0.62)
@@ -145,3 +146,25 @@ def test_pass_back_penalty():
     assert ahead == pytest.approx(pr_pass((0.0, 0.0), (0.5, 0.3), [], 1.0, prm))   # no penalty forward
     assert pr_pass((0.0, 0.0), (-0.5, 0.3), [], 1.0, off, goal) == pytest.approx(
         pr_pass((0.0, 0.0), (-0.5, 0.3), [], 1.0, off))                  # scale 0: off
+
+
+def test_shoot_sections_aims_the_active_robot_at_the_near_post_of_a_blocked_goal():
+    """The goal walled off, the ball off to one side: with shoot_sections an attacker's shot takes
+    the near post, the aim it reaches the ball soonest for, and the active robot's f(t) carries it."""
+    path = still_path(0.9, 0.3)
+    wall = np.array([[1.3, y] for y in np.arange(-0.3, 0.31, 0.1)])
+    goal = goal_attacked_by("yellow")
+    aim = shoot_direction(path[0], goal, wall)
+    assert aim.blocked
+    plain = plan(path, opponents=wall)
+    near = plan(path, team_plan.TeamParams(shoot_sections=True), opponents=wall)
+    aims = [th for th, _ in shot_aims(path[0], goal, aim)]
+    shots, plain_shots = ([c for c in p.candidates if c.action == "shoot"] for p in (near, plain))
+    assert all(c.theta_star == aim.theta_star for c in plain_shots)
+    assert all(c.theta_star in aims for c in shots)
+    moved = [c for c, p in zip(shots, plain_shots) if c.theta_star != p.theta_star]
+    assert moved and all(c.t_hat < p.t_hat / 1.1 for c, p in zip(shots, plain_shots) if c in moved)
+    chosen = near.candidates[near.chosen]
+    assert chosen.action == "shoot" and chosen in moved
+    assert near.targets[chosen.attacker][0, 2] == pytest.approx(chosen.theta_star)
+    assert plain.targets[chosen.attacker][0, 2] == pytest.approx(aim.theta_star)

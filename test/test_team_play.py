@@ -359,6 +359,16 @@ def test_enumerate_sections_lets_a_robot_shoot_the_near_section():
                                                         ProbabilityParams(), sections=True) if c.action == "shoot"}
     assert shot[2].theta_star == shoot_direction(ball, YELLOW_GOAL, far).theta_star and shot[2].t_hat == 2.0
     assert [c for c in cands if c.action == "pass"] == [c for c in plain if c.action == "pass"]
+    # an aim the robot cannot reach (no finite T_hat) is never taken; nor by a robot that cannot
+    # reach the ball at all, whose shot stays the paper's with value 0
+    def unreachable(a, point, theta):
+        return t_hat(a, point, theta) if a == 1 or theta == aim.theta_star else math.inf
+    shot = {c.attacker: c for c in enumerate_candidates(attackers, ball, YELLOW_GOAL, opps, unreachable,
+                                                        ProbabilityParams(), sections=True) if c.action == "shoot"}
+    assert shot[2].theta_star == aim.theta_star and shot[2].t_hat == 2.0
+    shot = {c.attacker: c for c in enumerate_candidates(attackers, ball, YELLOW_GOAL, opps, lambda a, p, t: math.inf,
+                                                        ProbabilityParams(), sections=True) if c.action == "shoot"}
+    assert all(c.theta_star == aim.theta_star and c.t_hat == math.inf for c in shot.values())
     # with sections off the same call is the paper's
     assert enumerate_candidates(attackers, ball, YELLOW_GOAL, opps, t_hat, ProbabilityParams(),
                                 sections=False) == plain
