@@ -77,6 +77,7 @@ from cmsoccer_sim.world import World, WorldParams
 # match_stats.next_goal), the label of bench/fit_pr_shoot.py --horizon.
 OUTCOME_FEATURES = ("width", "distance", "length", "lane_gap", "back", "ball_press", "receiver_press",
                     "receiver_time", "after", "travel", "aim_error", "next_goal")
+DEFAULT_MINUTES = 10.0  # sim minutes per match
 APPLY_STEP = 4      # physics steps (of 8 per frame) before a frame's commands act
 KICK_RECHARGE = 0.5  # s between two kicks of one robot (--kick)
 KICK_REACH = 0.01    # m of gap between robot and ball within which the kicker reaches it
@@ -378,37 +379,69 @@ def rows_from_progress(text: str) -> list:
     return rows
 
 
-def play_all(jobs: list, workers: int = 1, one=None) -> tuple[list, int]:
+def play_all(jobs: list, workers: int = 1, one=None, context=None) -> tuple[list, list]:
     """Play `jobs` with `one` (default `_one`) on `workers` processes, keeping what finishes.
 
-    Ctrl-C (or SIGTERM, which `main` turns into it) stops the run: the matches finished by then
-    are returned, in job order, with the number of jobs left unplayed, so that a long run stopped
-    early still prints its tables. Returns (results, unplayed)."""
+    A job that raises is logged and the others go on. Ctrl-C (or SIGTERM, which `main` turns
+    into it) stops the run: the jobs finished by then are kept, the running ones are ended, so
+    that a long run stopped early still prints its tables. Returns (the finished jobs' results,
+    in job order; [(index, error)] of the jobs that raised); the rest were not played.
+    `context`: the pool's multiprocessing context (default: the platform's)."""
     one = _one if one is None else one
     done: dict = {}
+    failed: list = []
+
+    def fail(i: int, e: BaseException) -> None:
+        failed.append((i, f"{type(e).__name__}: {e}"))
+        progress(f"match {i + 1} of {len(jobs)} failed, the others go on: {failed[-1][1]}")
+
     if workers <= 1:
         try:
             for i, job in enumerate(jobs):
-                done[i] = one(job)
+                try:
+                    done[i] = one(job)
+                except Exception as e:            # noqa: BLE001 (one bad match must not lose the others)
+                    fail(i, e)
         except KeyboardInterrupt:
             pass
-        return [done[i] for i in sorted(done)], len(jobs) - len(done)
-    pool = ProcessPoolExecutor(workers)
+        return [done[i] for i in sorted(done)], failed
+    pool = ProcessPoolExecutor(workers, mp_context=context)
     futures = [pool.submit(one, job) for job in jobs]
     try:
         for i, f in enumerate(futures):
-            done[i] = f.result()
-    except KeyboardInterrupt:
-        for i, f in enumerate(futures):
-            if i not in done and f.done() and not f.cancelled() and f.exception() is None:
+            try:
                 done[i] = f.result()
+            except Exception as e:                # noqa: BLE001
+                fail(i, e)
+    except KeyboardInterrupt:
+        seen = set(done) | {k for k, _ in failed}
+        for i, f in enumerate(futures):
+            if i in seen or not f.done() or f.cancelled():
+                continue
+            if f.exception() is None:
+                done[i] = f.result()
+            elif not isinstance(f.exception(), KeyboardInterrupt):   # interrupted: not played
+                fail(i, f.exception())
+        # the matches still running would hold the process until they end (minutes): end them
+        for proc in list((getattr(pool, "_processes", None) or {}).values()):
+            proc.kill()                           # not SIGTERM: they inherit main's handler of it
     finally:
         pool.shutdown(wait=False, cancel_futures=True)
-    return [done[i] for i in sorted(done)], len(jobs) - len(done)
+    return [done[i] for i in sorted(done)], failed
 
 
 def _stop(signum, frame):
     raise KeyboardInterrupt
+
+
+def command_minutes(text: str):
+    """The match length (min) of the quick_match command in a saved file's `# ...` header: its
+    --minutes (`--minutes 5` or `--minutes=5`), or the default without one; None with no command."""
+    m = re.search(r"^#.*quick_match\.py(.*)$", text, re.M)
+    if m is None:
+        return None
+    flag = re.search(r"--minutes[= ]([0-9.]+)", m.group(1))
+    return float(flag.group(1)) if flag else DEFAULT_MINUTES
 
 
 def rows_from_output(paths) -> tuple[list, list, float]:
@@ -418,12 +451,13 @@ def rows_from_output(paths) -> tuple[list, list, float]:
 
     A run stopped before its tables (older runs printed them only at the end) is read from its
     progress lines, the saved stderr: a file with no per-match table but finished-match progress
-    lines gives those matches, with the match length taken from the `--minutes M` of the command
-    its header states (`# at COMMIT: python bench/quick_match.py --minutes M ...`)."""
+    lines gives those matches, with the match length of the command its header states
+    (`# at COMMIT: python bench/quick_match.py --minutes M ...`, `command_minutes`)."""
     rows, results, minutes = [], [], set()
     for path in paths:
         text = open(path).read()
-        m = re.search(r"^([0-9.]+) sim minutes per match", text, re.M)
+        stated = re.search(r"^([0-9.]+) sim minutes per match", text, re.M)
+        length = float(stated.group(1)) if stated else None
         found = []
         for line in text.splitlines():
             cells = [c.strip() for c in line.strip().strip("|").split("|")]
@@ -431,12 +465,12 @@ def rows_from_output(paths) -> tuple[list, list, float]:
                 found.append(cells)
         if not found:
             found = rows_from_progress(text)
-            if m is None:
-                m = re.search(r"^#.*quick_match\.py.*--minutes ([0-9.]+)", text, re.M)
-        if m is None:
+            if length is None:
+                length = command_minutes(text)
+        if length is None:
             raise SystemExit(f"{path}: no '... sim minutes per match' line (not a finished quick_match run), "
-                             "nor a header with the command's --minutes")
-        minutes.add(float(m.group(1)))
+                             "nor a '# ... quick_match.py ...' command header")
+        minutes.add(length)
         for cells in found:
             rows.append(cells)
             results.append(dict(selector=cells[0], seed=int(cells[1]),
@@ -458,7 +492,7 @@ def rows_from_output(paths) -> tuple[list, list, float]:
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--minutes", type=float, default=10.0)
+    ap.add_argument("--minutes", type=float, default=DEFAULT_MINUTES)
     ap.add_argument("--seeds", default="1", help="e.g. 1,2,3 or 1-16")
     ap.add_argument("--jobs", type=int, default=1, help="matches played at once (processes)")
     ap.add_argument("--selectors", default="paper,always_shoot,pass_nearest")
@@ -492,6 +526,7 @@ def main():
     if set(team_kw) - known:
         raise SystemExit(f"unknown --team keys {sorted(set(team_kw) - known)}; known {sorted(known)}")
     seeds, sels = seed_list(a.seeds), a.selectors.split(",")
+    incomplete = False
     if a.from_output:
         rows, results, duration = rows_from_output(a.from_output)
         a.minutes = duration / 60.0
@@ -501,12 +536,17 @@ def main():
         jobs = [(sel, a.minutes * 60, seed, team_kw, a.opponent, ctrl_kw, prob_kw, a.plot_goals, a.kick, a.kick_by)
                 for sel in sels for seed in seeds]
         signal.signal(signal.SIGTERM, _stop)
-        results, unplayed = play_all(jobs, a.jobs)
+        results, failed = play_all(jobs, a.jobs)
+        signal.signal(signal.SIGTERM, signal.SIG_DFL)   # a second SIGTERM ends the printing
+        unplayed = len(jobs) - len(results) - len(failed)
+        incomplete = bool(unplayed or failed)
+        for i, err in failed:
+            print(f"FAILED: {jobs[i][0]} seed {jobs[i][2]}: {err}")
         if unplayed:
             progress(f"STOPPED: {len(results)} of {len(jobs)} matches finished; the tables below are theirs")
             print(f"STOPPED: {len(results)} of {len(jobs)} matches finished, {unplayed} not played")
         if not results:
-            raise SystemExit("stopped before any match finished")
+            raise SystemExit("no match finished")
         rows = []
         for r in results:
             st, gf, ga = r["stats"], r["score"]["yellow"], r["score"]["blue"]
@@ -531,6 +571,8 @@ def main():
         ax.bar(x, [t["mean"] for t in totals], yerr=[t["se"] for t in totals], capsize=6, color="goldenrod")
         finish_goal_chart(fig, ax, x, [t["selector"] for t in totals],
                           f"quick matches: {len(seeds)} x {a.minutes:g} min per selector vs '{a.opponent}'", a.png)
+    if incomplete:
+        raise SystemExit(1)          # stopped or a match failed: the tables above are of the rest
 
 
 if __name__ == "__main__":

@@ -1,4 +1,5 @@
 """bench/quick_match.py's runs: a stopped run keeps its finished matches, and saved outputs are read back."""
+import multiprocessing
 import sys
 from pathlib import Path
 
@@ -31,14 +32,28 @@ PROGRESS = """# at abc1234: python bench/quick_match.py --minutes 5 --seeds 737-
 """
 
 
+def one_job(job):
+    """A stand-in for one match (module level, so that a process pool can run it)."""
+    if job == "bad":
+        raise ValueError("no such seed")
+    return {"job": job}
+
+
 def test_a_stopped_run_keeps_the_matches_it_finished():
     def one(job):
         if job == 3:
             raise KeyboardInterrupt
         return {"job": job}
-    results, unplayed = qm.play_all([1, 2, 3, 4], 1, one)
-    assert results == [{"job": 1}, {"job": 2}] and unplayed == 2
-    assert qm.play_all([1, 2], 1, one) == ([{"job": 1}, {"job": 2}], 0)
+    assert qm.play_all([1, 2, 3, 4], 1, one) == ([{"job": 1}, {"job": 2}], [])
+    assert qm.play_all([1, 2], 1, one) == ([{"job": 1}, {"job": 2}], [])
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+def test_a_failed_match_is_reported_and_the_others_kept_in_order(workers):
+    # spawn, not fork: the test process may hold other tests' threads (rclpy's)
+    results, failed = qm.play_all([1, "bad", 3, 4], workers, one_job, multiprocessing.get_context("spawn"))
+    assert results == [{"job": 1}, {"job": 3}, {"job": 4}]
+    assert failed == [(1, "ValueError: no such seed")]
 
 
 def test_saved_tables_are_read_back(tmp_path):
@@ -72,3 +87,19 @@ def test_a_file_without_a_match_length_is_refused(tmp_path):
     f.write_text(PROGRESS.split("\n", 1)[1])                        # no header: no --minutes
     with pytest.raises(SystemExit, match="minutes"):
         qm.rows_from_output([f])
+
+
+@pytest.mark.parametrize("header, minutes", [
+    ("# at abc: python bench/quick_match.py --minutes=2.5 --seeds 1-3", 2.5),
+    ("# at abc: python bench/quick_match.py --seeds 1-3", qm.DEFAULT_MINUTES),   # the default length
+    ("# a note, no command", None)])
+def test_the_match_length_of_a_header_command(header, minutes):
+    assert qm.command_minutes(header + "\n[08:20:31] paper seed 1: 2-1 in 43 s wall\n") == minutes
+
+
+def test_a_file_with_a_table_is_read_from_its_table_alone(tmp_path):
+    """A run stopped after this change prints its tables under its progress lines: read once."""
+    f = tmp_path / "both.txt"
+    f.write_text(PROGRESS.replace("always_shoot", "paper").replace("737", "7").replace("738", "8") + TABLE)
+    rows, results, _ = qm.rows_from_output([f])
+    assert [(r["seed"], r["score"]["yellow"]) for r in results] == [(7, 3), (8, 0)]
