@@ -89,6 +89,11 @@ def _goal_outward_sign(goal: Goal) -> float:
     return 1.0 if goal.x >= 0.0 else -1.0
 
 
+def _not_in_front(point, goal: Goal) -> bool:
+    """Whether `point` (x, ...) is on or behind the goal line: no mouth to shoot through from it."""
+    return _goal_outward_sign(goal) * (point[0] - goal.x) >= 0.0
+
+
 def _subtract(intervals: list[tuple[float, float]], lo: float, hi: float) -> list[tuple[float, float]]:
     """Remove the closed interval [lo, hi] from a list of disjoint intervals."""
     out: list[tuple[float, float]] = []
@@ -158,7 +163,7 @@ def shoot_direction(ball, goal: Goal, opponents, robot_radius: float = ROBOT_RAD
     """
     bx, by = _xy(ball)
     s = _goal_outward_sign(goal)
-    if s * (bx - goal.x) >= 0.0:
+    if _not_in_front((bx, by), goal):
         return ShotAim(theta_star=wrap_angle(0.0 if s > 0 else math.pi), width=0.0, blocked=True)
 
     cx, cy = goal.centre
@@ -207,7 +212,7 @@ def shot_aims(ball, goal: Goal, aim: ShotAim, post_margin: float = 2 * BALL_RADI
     """
     out = [(aim.theta_star, aim.width)]
     bx, by = _xy(ball)
-    if _goal_outward_sign(goal) * (bx - goal.x) >= 0.0:
+    if _not_in_front((bx, by), goal):
         return out
     if aim.blocked:
         half = 0.5 * (goal.y_high - goal.y_low) - float(post_margin)
@@ -392,7 +397,7 @@ def shot_features(ball, goal: Goal, aim: ShotAim) -> tuple[float, float]:
     """(w, D) of a shot from `ball`: the open width of `aim` and the distance to the goal centre;
     (nan, nan) for a ball on or behind the goal line, where `pr_shoot` is 0 whatever its parameters."""
     bx, by = _xy(ball)
-    if _goal_outward_sign(goal) * (bx - goal.x) >= 0.0:
+    if _not_in_front((bx, by), goal):
         return math.nan, math.nan
     cx, cy = goal.centre
     return float(aim.width), math.hypot(cx - bx, cy - by)
@@ -649,11 +654,9 @@ def enumerate_candidates(attackers: Mapping[int, Sequence[float]], ball, goal: G
     shot_from_ball = shoot_direction(ball_xy, goal, opp, robot_radius=r_opp)
     pr_ball = _pr_shoot_from_aim(shot_from_ball, ball_xy, goal, params)
     choices = []                                     # (theta, Pr_shoot) of each of the ball's shot_aims
-    if sections:
-        _, dist = shot_features(ball_xy, goal, shot_from_ball)
-        if not math.isnan(dist):
-            choices = [(th, pr_ball if k == 0 else pr_shoot_from(w, dist, params))
-                    for k, (th, w) in enumerate(shot_aims(ball_xy, goal, shot_from_ball))]
+    if sections and not _not_in_front(ball_xy, goal):
+        dist = shot_features(ball_xy, goal, shot_from_ball)[1]
+        choices = [(th, pr_shoot_from(w, dist, params)) for th, w in shot_aims(ball_xy, goal, shot_from_ball)]
     shot_from = {a: shoot_direction(pos[a], goal, opp, robot_radius=r_opp) for a in ids}
     pr_from = {a: _pr_shoot_from_aim(shot_from[a], pos[a], goal, params) for a in ids}
 
@@ -669,7 +672,7 @@ def enumerate_candidates(attackers: Mapping[int, Sequence[float]], ball, goal: G
     for a in ids:
         th, pr = shot_from_ball.theta_star, pr_ball
         meet = _xy(meeting[a]) if meeting is not None and a in meeting else None
-        from_meeting = meet is not None and _goal_outward_sign(goal) * (meet[0] - goal.x) < 0.0
+        from_meeting = meet is not None and not _not_in_front(meet, goal)
         if from_meeting:
             aim = shoot_direction(meet, goal, opp, robot_radius=r_opp)
             th, pr = aim.theta_star, _pr_shoot_from_aim(aim, meet, goal, params)

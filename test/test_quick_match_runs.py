@@ -76,7 +76,7 @@ def test_a_stopped_runs_progress_lines_are_read_back(tmp_path):
     assert [row[:5] for row in rows] == [["always_shoot", "737", "2", "1", "+2.0"],
                                          ["always_shoot", "738", "0", "3", "-6.0"]]
     assert qm.per_10_min(results[1]) == pytest.approx(-6.0)
-    # both kinds together: different selectors pair by seed as usual
+    # both kinds of file read together: every match of each
     g = tmp_path / "run.txt"
     g.write_text(TABLE)
     assert len(qm.rows_from_output([f, g])[1]) == 4
