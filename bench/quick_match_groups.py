@@ -9,6 +9,9 @@ under one condition (as --from-output reads them). Prints, per group and
 selector, the matches, goals and mean goal difference per 10 minutes with its
 standard error, and the paper's selection minus always-shoot on the seeds that
 both played (paired by seed); --png draws the bars with the +3 target line.
+Each paired row also gives its one-sided 95 % bounds (normal approximation,
+mean -+ 1.645 standard errors): the true difference is at least the first and
+at most the second, each with 95 % confidence.
 --baseline LABEL also prints every other group's selectors minus each of that
 group's selectors, paired by seed (a seed's match is reproducible while the play
 is unchanged, so a condition played on seeds the defaults already played needs
@@ -48,6 +51,20 @@ def paired_difference(a: dict, b: dict) -> tuple | None:
     return (len(seeds), *mean_se(per_10_min(a[s]) - per_10_min(b[s]) for s in seeds))
 
 
+Z_95_ONE_SIDED = 1.645
+
+
+def one_sided_bounds(mean: float, se: float, z: float = Z_95_ONE_SIDED) -> tuple[float, float]:
+    """(lower, upper): the difference is at least `lower`, and at most `upper`, each at the one-sided
+    confidence that z gives (1.645: 95 %), taking the paired mean as normal with standard error `se`."""
+    return mean - z * se, mean + z * se
+
+
+def _paired_cells(n: int, m: float, se: float) -> list:
+    lo, hi = one_sided_bounds(m, se)
+    return [n, "", "", f"{m:+.2f} +- {se:.2f}", f"{lo:+.2f} .. {hi:+.2f}"]
+
+
 def paired_against(results: list, baseline: list) -> list:
     """[(selector, baseline selector, n, mean, se)]: each selector of `results` minus each of
     `baseline`'s, goal difference per 10 minutes, on the seeds both played (pairs of one seed left out)."""
@@ -76,14 +93,15 @@ def main() -> None:
     out = []
     for label, rows, paired in groups:
         for sel, n, gf, ga, m, se in rows:
-            out.append([label, sel, n, gf, ga, f"{m:+.2f} +- {se:.2f}"])
+            out.append([label, sel, n, gf, ga, f"{m:+.2f} +- {se:.2f}", ""])
         if paired:
             n, m, se = paired
-            out.append([label, "paper - always_shoot (paired)", n, "", "", f"{m:+.2f} +- {se:.2f}"])
+            out.append([label, "paper - always_shoot (paired)", *_paired_cells(n, m, se)])
         if a.baseline and label != a.baseline:
             for sel, bsel, n, m, se in paired_against(played[label], played[a.baseline]):
-                out.append([label, f"{sel} - {a.baseline} {bsel} (paired)", n, "", "", f"{m:+.2f} +- {se:.2f}"])
-    print(table(["condition", "selector", "matches", "goals for", "against", "diff / 10 min"], out))
+                out.append([label, f"{sel} - {a.baseline} {bsel} (paired)", *_paired_cells(n, m, se)])
+    print(table(["condition", "selector", "matches", "goals for", "against", "diff / 10 min",
+                 "paired, one-sided 95 % bounds"], out))
     if a.png:
         plt = pyplot()
         sels = list(dict.fromkeys(row[0] for _, rows, _ in groups for row in rows))

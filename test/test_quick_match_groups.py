@@ -39,3 +39,10 @@ def test_a_condition_paired_with_a_baseline_by_seed():
     n, m, se = rows[("paper", "paper")]                  # seeds 1 and 2: (4 - 0), (0 - 4)
     assert (n, m) == (2, pytest.approx(0.0)) and se == pytest.approx(4.0)
     assert ("paper", "always_shoot") not in rows         # one seed in common: no pair
+
+
+def test_one_sided_bounds_are_the_mean_less_and_plus_1645_standard_errors():
+    lo, hi = qg.one_sided_bounds(-0.28, 0.34)
+    assert lo == pytest.approx(-0.28 - 1.645 * 0.34) and hi == pytest.approx(-0.28 + 1.645 * 0.34)
+    assert qg.one_sided_bounds(1.0, 0.0) == (1.0, 1.0)
+    assert qg.one_sided_bounds(0.0, 1.0, z=2.0) == (-2.0, 2.0)
