@@ -35,7 +35,7 @@ written NUL-separated to <run folder>/<node>.cmd (to restart one by hand).
                   in real time, the nodes off it (ball_filter, team, bag_recorder)
                   at nice 10 (in lockstep at SCHED_FIFO 10 too); rt needs
                   CAP_SYS_NICE (without it: nice); nice only the nice 10 part; none
-                  leaves all as started. README, latency section: what each measured.
+                  leaves all as started. docs/latency.md: what each measured.
   --preset P      the sim's fault preset: ideal (default, config/sim.yaml) or realistic
   --help          this text
 USAGE
@@ -112,8 +112,8 @@ fifo_of() { # fifo_of NAME: node NAME's SCHED_FIFO priority under --sched rt (no
   case "$CLOCK:$1" in
     # real time: the sim above the path. It is the camera, and a frame rendered late is exposed late
     # for every stage after it (at 5, below the path, on 2 slow cores 26-28 % of the frames left more
-    # than a frame period late and end to end p99 was 0.5-0.8 s; at 15: 0-1 % and 24-61 ms; README,
-    # latency). Lockstep waits for the path's answer anyway: there it stays at 5, as measured.
+    # than a frame period late and end to end p99 was 0.5-0.8 s; at 15: 0-1 % and 24-61 ms; docs/latency.md).
+    # Lockstep waits for the path's answer anyway: there it stays at 5, as measured.
     realtime:sim) echo 15 ;;
     lockstep:sim) echo 5 ;;
     *) echo 10 ;;
