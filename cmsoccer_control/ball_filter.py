@@ -52,6 +52,20 @@ Gating and kick reset
   deceleration over the window, covariance sigma^2 (A'A)^-1 of the fit), status
   'kick_reset'. Isolated outliers never fit a line with the good frames that
   follow them, because those frames are accepted and clear the buffer.
+* A robot push (beyond the paper): when the caller passes the robots' centres
+  (``update(t, z, robots)``), a detection that the gate refuses while a robot
+  is within ``contact_distance`` of the ball (its position before the step,
+  or the detection) is taken as a push. The step is predicted again with the
+  noise of an unknown velocity change of std ``contact_velocity_std`` at its
+  start (per axis ``sigma^2 [[dt^2, dt], [dt, 1]]`` on (position,
+  velocity)), and the detection is gated against that: fused at once (status
+  'push') instead of after ``kick_frames`` gated detections. A frame without
+  a detection while a robot is beside the ball (the robot often hides the
+  ball it pushes) gets the same noise, so that the ball is taken back when it
+  shows again. A ball that the model explains beside a robot (at rest against
+  it, rolling past) is filtered as before; 0 turns the push model off. The
+  robots' poses may be a frame older than the ball's (the node keeps the
+  newest of each team), which ``contact_distance`` allows for.
 * With no accepted measurement for more than ``max_coast_time`` the track is
   'lost'; the next finite measurement starts a new one ('init': position from
   the measurement, velocity 0 with std ``init_velocity_std``).
@@ -90,10 +104,10 @@ from cmsoccer_msgs_py.field import BALL_RADIUS, GOAL_DEPTH, GOAL_WIDTH, HALF_LEN
 
 __all__ = [
     "STATUSES", "FieldGeometry", "BallFilterParams", "BallEstimate", "BallFilter",
-    "predict_trajectory", "finite_difference_velocity",
+    "predict_trajectory", "finite_difference_velocity", "robot_contact",
 ]
 
-STATUSES = ("init", "tracking", "coasting", "gated", "kick_reset", "lost",
+STATUSES = ("init", "tracking", "coasting", "gated", "kick_reset", "push", "lost",
             "rejected_nan", "rejected_time")
 
 _V_STOP = 1e-6        # m/s: slower than this the ball is at rest
@@ -170,6 +184,12 @@ class BallFilterParams:
     kick_residual_tol: float = 0.006
     # ...and a speed (m/s) at most this (faster "lines" are outlier noise).
     kick_max_speed: float = 8.0
+    # A robot centre this near the ball (m) may push it within the step: R + r = 8.1 cm,
+    # plus 3 cm for a robot pose a frame old at 1 m/s...
+    contact_distance: float = 0.11
+    # ...and the push's velocity change has this std (m/s; 0: no push model). A robot at
+    # 1 m/s sends a resting ball off at about 1.2 m/s.
+    contact_velocity_std: float = 1.0
     # Seconds without a fused detection before the track is declared lost.
     max_coast_time: float = 0.5
     # Rolling deceleration of the ball on the carpet, m/s^2 (sim: ball_rolling_decel).
@@ -207,7 +227,8 @@ class BallFilterParams:
         for name in positive:
             if getattr(self, name) <= 0.0:
                 raise ValueError(f"{name} must be > 0, got {getattr(self, name)!r}")
-        for name in ("accel_noise_psd", "rolling_decel", "restitution_std"):
+        for name in ("accel_noise_psd", "rolling_decel", "restitution_std", "contact_distance",
+                     "contact_velocity_std"):
             if getattr(self, name) < 0.0:
                 raise ValueError(f"{name} must be >= 0, got {getattr(self, name)!r}")
         if not 0.0 <= self.wall_restitution <= 1.0:
@@ -237,7 +258,8 @@ class BallFilterParams:
 _FIELD_TYPES = {
     "accel_noise_psd": float, "measurement_noise_std": float, "init_velocity_std": float,
     "gate_chi2": float, "kick_frames": int, "kick_residual_tol": float, "kick_max_speed": float,
-    "max_coast_time": float, "rolling_decel": float, "wall_restitution": float,
+    "max_coast_time": float, "contact_distance": float, "contact_velocity_std": float,
+    "rolling_decel": float, "wall_restitution": float,
     "restitution_std": float, "model_walls": bool, "prediction_horizon": float,
     "prediction_step": float,
 }
@@ -469,6 +491,26 @@ def _cv_F(dt: float) -> np.ndarray:
     return F
 
 
+def robot_contact(points, robots, distance: float) -> bool:
+    """Whether a robot centre of `robots` ((N, 2)) is within `distance` of one of `points` ((K, 2))."""
+    pts = np.asarray(points, dtype=float).reshape(-1, 2)
+    rob = np.asarray(robots, dtype=float).reshape(-1, 2)
+    if len(pts) == 0 or len(rob) == 0:
+        return False
+    d2 = np.sum((pts[:, None, :] - rob[None, :, :]) ** 2, axis=2)
+    return bool(np.any(d2 <= distance * distance))
+
+
+def _push_Q(dt: float, sigma: float) -> np.ndarray:
+    """Covariance of an unknown velocity change of std `sigma` per axis at the start of a `dt` step."""
+    Q = np.zeros((4, 4))
+    s2 = sigma * sigma
+    Q[0, 0] = Q[1, 1] = s2 * dt * dt
+    Q[0, 2] = Q[2, 0] = Q[1, 3] = Q[3, 1] = s2 * dt
+    Q[2, 2] = Q[3, 3] = s2
+    return Q
+
+
 def _cv_Q(dt: float, q: float) -> np.ndarray:
     Q = np.zeros((4, 4))
     Q[0, 0] = Q[1, 1] = q * dt ** 3 / 3.0
@@ -522,8 +564,12 @@ class BallFilter:
         return self.kf.P.copy()
 
     # --- one camera frame --------------------------------------------------------------------
-    def update(self, t: float, z: Optional[Sequence[float]] = None) -> BallEstimate:
-        """Process the detection `z` = (x, y) taken at time `t` (None: missed frame)."""
+    def update(self, t: float, z: Optional[Sequence[float]] = None, robots=None) -> BallEstimate:
+        """Process the detection `z` = (x, y) taken at time `t` (None: missed frame).
+
+        `robots` (optional): (N, 2) robot centres of about this frame, both teams; a robot
+        within ``contact_distance`` lets this step allow for a push (see the module doc).
+        """
         try:
             t = float(t)
         except (TypeError, ValueError):
@@ -543,15 +589,25 @@ class BallFilter:
                 return self._emit(replace(self._last, t=t, P=self._last.P.copy(), status="lost"))
             self._start(t, zz)
             return self._emit(self._snapshot(t, "init"))
-        self._predict(t - self._t_state)
+        dt = t - self._t_state
+        before = (self.kf.x.copy(), self.kf.P.copy())
+        self._predict(dt)
         self._t_state = t
+        status = "tracking"
+        if robots is not None and self.params.contact_velocity_std > 0.0 and (
+                zz is None or self._mahalanobis2(zz) > self.params.gate_chi2):
+            near = [before[0][:2, 0]] + ([zz] if zz is not None else [])
+            if robot_contact(near, robots, self.params.contact_distance):
+                # unseen or gated with a robot beside it: predict again allowing for a push
+                self.kf.x, self.kf.P = before
+                self._predict(dt, pushed=True)
+                status = "push"
         if zz is None:
             status = "coasting"
         elif self._mahalanobis2(zz) <= self.params.gate_chi2:
             self.kf.update(zz)
             self._t_fused = t
             self._gated.clear()
-            status = "tracking"
         else:
             self._gated.append((t, float(zz[0]), float(zz[1])))
             status = "kick_reset" if self._try_kick_reset(t) else "gated"
@@ -583,7 +639,7 @@ class BallFilter:
         self._t_state = t
         self._gated.clear()
 
-    def _predict(self, dt: float) -> None:
+    def _predict(self, dt: float, pushed: bool = False) -> None:
         p = self.params
         xs = self.kf.x.reshape(-1)
         x1, y1, vx1, vy1, fx, fy, qx, qy = _roll(
@@ -597,6 +653,8 @@ class BallFilter:
         if qx is not None:
             Q[np.ix_((0, 2), (0, 2))] += qx
             Q[np.ix_((1, 3), (1, 3))] += qy
+        if pushed:
+            Q += _push_Q(dt, p.contact_velocity_std)
         mean = np.array([[x1], [y1], [vx1], [vy1]])
         self.kf.predict(u=mean - F @ self.kf.x, B=_I4, F=F, Q=Q)
 

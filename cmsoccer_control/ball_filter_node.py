@@ -3,18 +3,20 @@
 Every camera frame arrives as /vision/<team> (always published); a frame
 without a /vision/ball message is a missed detection and the filter coasts.
 Both outputs carry the camera frame's stamp; prediction poses carry their
-future stamps.
+future stamps. The robots of both /vision/<team> topics (the newest frame of
+each) tell the filter when a robot may have pushed the ball.
 """
 from __future__ import annotations
 
 import math
 
+import numpy as np
 from nav_msgs.msg import Path
 from rclpy.node import Node
 
 from cmsoccer_control.ball_filter import BallFilter, BallFilterParams
 from cmsoccer_msgs_py import convert, topics
-from cmsoccer_msgs_py.field import TEAMS
+from cmsoccer_msgs_py.field import TEAMS, other_team
 from cmsoccer_msgs_py.params import Param, dataclass_params, declare_all
 from cmsoccer_msgs_py.runner import run
 from cmsoccer_msgs_py.types import BallState
@@ -27,6 +29,8 @@ DOCS = {
     "kick_frames": ("consecutive gated detections on a line that reset the track (a kick)", 2, 30),
     "kick_residual_tol": ("RMS residual of that line fit, m", 1e-5, 1.0),
     "kick_max_speed": ("fastest plausible kick, m/s", 0.1, 100.0),
+    "contact_distance": ("a robot centre this near the ball may push it within a frame, m", 0.0, 1.0),
+    "contact_velocity_std": ("std of such a push's velocity change, m/s (0: no push model)", 0.0, 10.0),
     "max_coast_time": ("s without a fused detection before the track is lost", 0.01, 60.0),
     "rolling_decel": ("ball rolling deceleration used in prediction, m/s^2", 0.0, 10.0),
     "wall_restitution": ("effective wall restitution", 0.0, 1.0),
@@ -50,6 +54,7 @@ class BallFilterNode(Node):
         self.filter = BallFilter(self.params)
         self.last_ns = -1
         self.status = None
+        self.robots = {team: np.zeros((0, 2)) for team in TEAMS}   # newest centres seen, per team
         self.pub_state = self.create_publisher(topics.BALL_STATE.type, topics.BALL_STATE.name, topics.BALL_STATE.qos)
         self.pub_pred = self.create_publisher(topics.BALL_PREDICTION.type, topics.BALL_PREDICTION.name,
                                               topics.BALL_PREDICTION.qos)
@@ -59,12 +64,20 @@ class BallFilterNode(Node):
                                  topics.VISION_BALL.qos)
         tick = topics.vision_team(p.team)
         self.create_subscription(tick.type, tick.name, self.on_frame, tick.qos)
+        theirs = topics.vision_team(other_team(p.team))
+        self.create_subscription(theirs.type, theirs.name,
+                                 lambda m, team=other_team(p.team): self._robots(team, m), theirs.qos)
+        self.team = p.team
+
+    def _robots(self, team: str, msg) -> None:
+        self.robots[team] = convert.positions(msg.poses)
 
     def on_ball(self, msg) -> None:
         self._step(convert.ns_from_stamp(msg.header.stamp), (msg.point.x, msg.point.y))
 
     def on_frame(self, msg) -> None:
         ns = convert.ns_from_stamp(msg.header.stamp)
+        self._robots(self.team, msg)
         if ns > self.last_ns:  # no ball in this frame: coast
             self._step(ns, None)
 
@@ -78,7 +91,7 @@ class BallFilterNode(Node):
                                       f"{self.last_ns / NS:.3f} s: skipped", throttle_duration_sec=2.0)
             return
         self.last_ns = ns
-        est = self.filter.update(ns / NS, z)
+        est = self.filter.update(ns / NS, z, np.vstack(list(self.robots.values())))
         if est.status != self.status:
             # Tracking, coasting and gating alternate all the time: debug level.
             # Losing the track and kick resets are worth a line at info.

@@ -19,6 +19,10 @@
     kick_residual_tol: 0.006
     # fastest plausible kick, m/s [0.1, 100.0]
     kick_max_speed: 8.0
+    # a robot centre this near the ball may push it within a frame, m [0.0, 1.0]
+    contact_distance: 0.11
+    # std of such a push's velocity change, m/s (0: no push model) [0.0, 10.0]
+    contact_velocity_std: 1.0
     # s without a fused detection before the track is lost [0.01, 60.0]
     max_coast_time: 0.5
     # ball rolling deceleration used in prediction, m/s^2 [0.0, 10.0]

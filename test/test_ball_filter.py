@@ -462,7 +462,7 @@ def test_before_the_first_measurement_and_statuses():
     assert est.P.shape == (4, 4)
     est = f.update(DT, (0.2, -0.1))
     assert est.status == "init" and (est.x, est.y, est.vx, est.vy) == (0.2, -0.1, 0.0, 0.0)
-    assert set(STATUSES) == {"init", "tracking", "coasting", "gated", "kick_reset", "lost",
+    assert set(STATUSES) == {"init", "tracking", "coasting", "gated", "kick_reset", "push", "lost",
                              "rejected_nan", "rejected_time"}
 
 
@@ -493,3 +493,84 @@ def test_params_from_dict_validation():
                 {"max_coast_time": math.nan}, {"accel_noise_psd": -1.0}):
         with pytest.raises(ValueError):
             BallFilterParams.from_dict(bad)
+
+
+# --- a robot's push (beyond the paper) -----------------------------------------------------------
+ROBOT = np.array([[-0.081, 0.0]])    # a robot centre touching a ball at the origin (R + r = 8.1 cm)
+FAR = np.array([[1.0, 0.5]])
+
+
+def test_robot_contact_is_a_distance_between_centres():
+    from cmsoccer_control.ball_filter import robot_contact
+    assert robot_contact([(0.0, 0.0)], ROBOT, 0.11)
+    assert not robot_contact([(0.0, 0.0)], FAR, 0.11)
+    assert robot_contact([(0.0, 0.0), (0.95, 0.5)], FAR, 0.11)     # any of the points
+    assert not robot_contact([(0.0, 0.0)], np.zeros((0, 2)), 0.11)   # no robots seen
+    assert robot_contact([(0.0, 0.0)], [(0.11, 0.0)], 0.11)          # the distance itself counts
+
+
+def _pushed(robots, params=BallFilterParams(), seed=4):
+    """A ball at rest at the origin for 20 frames, then rolling at 1.2 m/s along +x (a robot's push
+    at t = 19.5 frames); the robot (if any) stays beside it. Returns the estimates and the truth."""
+    rng = np.random.default_rng(seed)
+    f = BallFilter(params)
+    rows = []
+    for k in range(30):
+        t = k * DT
+        x, y, vx, vy = (0.0, 0.0, 0.0, 0.0) if k < 20 else rolling(t - 19.5 * DT, (0.0, 0.0), 1.2, 0.0)
+        rob = None if robots is None else robots + np.array([[x, y]])
+        rows.append((f.update(t, noisy(rng, x, y), rob), x, vx))
+    return rows
+
+
+def test_a_push_beside_a_robot_is_fused_at_once():
+    """With the robot beside the ball the push's first detection is fused (status 'push'), and the
+    estimate follows the ball from that frame; without robots it waits for the kick reset."""
+    rows = _pushed(ROBOT)
+    statuses = [r[0].status for r in rows]
+    assert statuses[20] == "push" and "gated" not in statuses and "kick_reset" not in statuses
+    err = [abs(r[0].x - r[1]) for r in rows]
+    assert max(err[20:]) < 0.006                     # position within a few mm from the push on
+    assert abs(rows[-1][0].vx - rows[-1][2]) < 0.15  # the velocity has caught up 10 frames later
+    old = _pushed(None)
+    assert [r[0].status for r in old][20:22] == ["gated", "gated"]
+    assert max(abs(r[0].x - r[1]) for r in old[20:22]) > 0.015   # it lagged the push by cm
+    far = _pushed(FAR - np.array([[0.0, 0.0]]))  # a robot 1.1 m away: no push model
+    assert [r[0].status for r in far][20:22] == ["gated", "gated"]
+
+
+def test_no_push_model_when_switched_off():
+    rows = _pushed(ROBOT, BallFilterParams(contact_velocity_std=0.0))
+    old = _pushed(None)
+    assert [(r[0].x, r[0].vx, r[0].status) for r in rows] == [(r[0].x, r[0].vx, r[0].status) for r in old]
+
+
+def test_a_ball_at_rest_against_a_robot_is_filtered_as_before():
+    """Detections the model explains are fused as without robots: the same estimates, no 'push'."""
+    rng = np.random.default_rng(5)
+    zs = [noisy(rng, 0.0, 0.0) for _ in range(40)]
+    with_robot, without = BallFilter(), BallFilter()
+    a = [with_robot.update(k * DT, z, ROBOT) for k, z in enumerate(zs)]
+    b = [without.update(k * DT, z) for k, z in enumerate(zs)]
+    assert [e.status for e in a] == [e.status for e in b]
+    assert [(e.x, e.y, e.vx, e.vy) for e in a] == [(e.x, e.y, e.vx, e.vy) for e in b]
+    assert a[-1].speed < 0.02
+
+
+def test_a_ball_hidden_beside_a_robot_is_taken_back_where_it_shows_again():
+    """The robot hides the ball it pushes: the frames without a detection beside it widen the
+    covariance, so the ball showing 4 cm further on is fused, not gated."""
+    rng = np.random.default_rng(6)
+    f = BallFilter()
+    for k in range(20):
+        f.update(k * DT, noisy(rng, 0.0, 0.0), ROBOT)
+    for k in range(20, 24):
+        f.update(k * DT, None, ROBOT)
+    est = f.update(24 * DT, noisy(rng, 0.04, 0.0), ROBOT + np.array([[0.04, 0.0]]))
+    assert est.status in ("tracking", "push") and abs(est.x - 0.04) < 0.005
+    g = BallFilter()
+    for k in range(20):
+        g.update(k * DT, noisy(rng, 0.0, 0.0))
+    for k in range(20, 24):
+        g.update(k * DT, None)
+    assert g.update(24 * DT, noisy(rng, 0.04, 0.0)).status == "gated"

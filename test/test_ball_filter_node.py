@@ -8,6 +8,7 @@ from rclpy.node import Node
 
 from cmsoccer_control.ball_filter_node import BallFilterNode
 from cmsoccer_msgs_py import convert, topics
+from cmsoccer_msgs_py.types import Pose2D
 
 NS = convert.NS
 
@@ -83,3 +84,24 @@ def test_nan_measurement_is_skipped_and_node_lives(executor, spin, ros_context):
     assert spin(lambda: convert.ns_from_stamp(feed.states[-1].header.stamp) == 11 * NS // 30)
     assert all(math.isfinite(s.pose.pose.position.x) for s in feed.states)
     assert not (node.filter.state == before).all()  # still filtering
+
+
+def test_an_opponent_beside_the_ball_lets_its_push_through_at_once(executor, spin, ros_context):
+    """The robots of /vision/blue reach the filter: a ball at rest beside a blue robot that jumps
+    into a 1.2 m/s roll is followed from the first frame of the roll (no kick-reset lag)."""
+    node, feed = BallFilterNode(context=ros_context), Feeder(ros_context)
+    t = topics.vision_team("blue")
+    blue = feed.create_publisher(PoseArray, t.name, t.qos)
+    executor.add_node(node)
+    executor.add_node(feed)
+    assert spin(lambda: feed.count_subscribers(topics.VISION_BALL.name) >= 1 and
+                feed.count_subscribers(t.name) >= 1)
+    ball = [(0.0, 0.1)] * 20 + [(0.02 + 0.04 * k, 0.1) for k in range(6)]
+    for k, xy in enumerate(ball):
+        blue.publish(convert.pose_array(k * NS // 30, [Pose2D(-0.081, 0.1, 0.0)]))
+        assert spin(lambda: node.robots["blue"].shape == (1, 2), timeout=10)
+        feed.frame(k, xy)
+        assert spin(lambda: feed.states and convert.ns_from_stamp(feed.states[-1].header.stamp) == k * NS // 30,
+                    timeout=10), k
+    xs = [s.pose.pose.position.x for s in feed.states[20:]]
+    assert max(abs(x - xy[0]) for x, xy in zip(xs, ball[20:])) < 0.01
