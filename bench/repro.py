@@ -9,10 +9,15 @@ one MotionControllerNode, the radio bridge) and plays the same N seeded
 moving-ball trials in intercept mode, as `python bench/motion.py --only c`
 does. Per trial it keeps our robot's truth trajectory, exactly, and per frame
 how many frames old the target was that the controller acted on (the target
-is f(t) from /ball/prediction, which comes three callbacks after the camera
-frame). It prints each run's successes, the trials whose trajectories differ
-from run 1's and the first frame where they do, the target ages, and each
-run's lockstep timeouts. Exit status 1 if any trial differs.
+is f(t) from /ball/prediction: the prediction built from camera frame k reaches the
+controller only after it has answered frame k, through vision, the ball
+filter and the bench node). It prints each run's successes, the trials whose
+trajectories differ from run 1's and the first frame where they do, the
+target ages, and each run's counters that depend on wall time (lockstep
+timeouts, the radio bridge's deadline flushes) or on the order of callbacks
+(bench frames handled after the sim had stepped on). Exit status 0 if every
+trial is the same in every run, 1 if one differs, 3 if a run failed (its
+output is kept), 2 for bad arguments.
 """
 from __future__ import annotations
 
@@ -88,7 +93,8 @@ def first_difference(a, b):
 
 
 def compare(runs):
-    """Table rows (one per run) and {run: [(trial, (frame, t)), ...]} of the runs whose trials differ from run 1's.
+    """Table rows (one per run) and {run: [(trial, (frame, t)), ...]} of the runs whose trials differ from run 1's
+    ((trial, None): the first trial one of the two runs did not play).
 
     `runs` is a list of `load` results: (trials, stats).
     """
@@ -98,6 +104,8 @@ def compare(runs):
         diff = [] if k == 0 else [(i, first_difference(a["traj"], b["traj"]))
                                   for i, (a, b) in enumerate(zip(ref, trials))]
         diff = [(i, d) for i, d in diff if d is not None]
+        if k > 0 and len(trials) != len(ref):   # a run that played fewer or more trials differs there
+            diff.append((min(len(trials), len(ref)), None))
         if diff:
             bad[k + 1] = diff
         ages = Counter()
@@ -106,7 +114,8 @@ def compare(runs):
         total = sum(ages.values())
         age_txt = ", ".join(f"{a}: {100.0 * c / total:.1f} %" for a, c in sorted(ages.items())) if total else "-"
         rows.append([k + 1, len(trials), sum(tr["success"] for tr in trials),
-                     "-" if k == 0 else len(diff), age_txt, stats["lockstep_timeouts"], stats["frames"],
+                     "-" if k == 0 else len(diff), age_txt, stats["lockstep_timeouts"],
+                     stats["deadline_flushes"], stats["late_bench_frames"], stats["frames"],
                      f"{stats['wall_s']:.0f}"])
     return rows, bad
 
@@ -130,35 +139,45 @@ def main() -> int:
     tmp = tempfile.mkdtemp(prefix="cmsoccer_repro_")
     outs = [os.path.join(tmp, f"run{k + 1}.jsonl") for k in range(args.runs)]
     pending, running, failed = list(range(args.runs)), [], []
-    while pending or running:
-        while pending and len(running) < args.jobs:
-            k = pending.pop(0)
-            env = dict(os.environ, ROS_DOMAIN_ID=str((base + 1 + k) % 200))
-            cmd = [sys.executable, str(HERE / "repro.py"), "--n", str(args.n), "--seed", str(args.seed),
-                   "--worker", outs[k], str(k + 1)]
-            progress(f"run {k + 1}: starting (ROS_DOMAIN_ID {env['ROS_DOMAIN_ID']})")
-            # the worker's stdout (pybullet's banner) goes to stderr: stdout keeps only the table
-            running.append((k, subprocess.Popen(cmd, env=env, stdout=sys.stderr)))
-        time.sleep(0.5)
-        for k, proc in list(running):
-            if proc.poll() is not None:
-                running.remove((k, proc))
-                if proc.returncode != 0:
-                    failed.append(k + 1)
-                progress(f"run {k + 1}: exit {proc.returncode}")
+    try:
+        while pending or running:
+            while pending and len(running) < args.jobs:
+                k = pending.pop(0)
+                # domains 1-101 (the range safe on Linux), one per run, none the default 0
+                env = dict(os.environ, ROS_DOMAIN_ID=str(1 + (base + k) % 101))
+                cmd = [sys.executable, str(HERE / "repro.py"), "--n", str(args.n), "--seed", str(args.seed),
+                       "--worker", outs[k], str(k + 1)]
+                progress(f"run {k + 1}: starting (ROS_DOMAIN_ID {env['ROS_DOMAIN_ID']})")
+                # the worker's stdout (pybullet's banner) goes to stderr: stdout keeps only the table
+                running.append((k, subprocess.Popen(cmd, env=env, stdout=sys.stderr)))
+            time.sleep(0.5)
+            for k, proc in list(running):
+                if proc.poll() is not None:
+                    running.remove((k, proc))
+                    if proc.returncode != 0:
+                        failed.append(k + 1)
+                    progress(f"run {k + 1}: exit {proc.returncode}")
+    finally:   # Ctrl-C or an error: no run is left behind
+        for _, proc in running:
+            proc.terminate()
+        for _, proc in running:
+            proc.wait()
+        if running and not failed:
+            shutil.rmtree(tmp, ignore_errors=True)
     if failed:
         print(f"runs {failed} failed; their output is in {tmp}")
-        return 2
+        return 3
     rows, bad = compare([load(p) for p in outs])
     shutil.rmtree(tmp)
     print()
     print(table(["run", "trials", "successes", "trials differing from run 1",
-                 "target age at the controller, frames: share of frames", "lockstep timeouts", "frames",
-                 "wall s"], rows))
+                 "target age at the controller, frames: share of frames", "lockstep timeouts",
+                 "deadline flushes", "late bench frames", "frames", "wall s"], rows))
     for k, diff in bad.items():
-        i, (frame, t) = diff[0]
-        print(f"\nrun {k}: {len(diff)} trials differ from run 1; the first is trial {i}, from frame {frame} "
-              f"(t = {t:.3f} s)")
+        i, where = diff[0]
+        at = "which one of the two runs did not play" if where is None else \
+            f"from frame {where[0]} (t = {where[1]:.3f} s)"
+        print(f"\nrun {k}: {len(diff)} trials differ from run 1; the first is trial {i}, {at}")
     if not bad:
         print(f"\nevery trial's truth trajectory is identical in all {args.runs} runs")
     print(f"\ntotal wall time {time.perf_counter() - t0:.0f} s")

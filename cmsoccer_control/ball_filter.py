@@ -51,21 +51,30 @@ Gating and kick reset
   at the newest measurement, velocity from the fit, corrected for the rolling
   deceleration over the window, covariance sigma^2 (A'A)^-1 of the fit), status
   'kick_reset'. Isolated outliers never fit a line with the good frames that
-  follow them, because those frames are accepted and clear the buffer.
+  follow them, because those frames are accepted and clear the buffer (but
+  see the push below: beside a robot an outlier is let through).
 * A robot push (beyond the paper): when the caller passes the robots' centres
   (``update(t, z, robots)``), a detection that the gate refuses while a robot
-  is within ``contact_distance`` of the ball (its position before the step,
-  or the detection) is taken as a push. The step is predicted again with the
-  noise of an unknown velocity change of std ``contact_velocity_std`` at its
-  start (per axis ``sigma^2 [[dt^2, dt], [dt, 1]]`` on (position,
-  velocity)), and the detection is gated against that: fused at once (status
-  'push') instead of after ``kick_frames`` gated detections. A frame without
-  a detection while a robot is beside the ball (the robot often hides the
-  ball it pushes) gets the same noise, so that the ball is taken back when it
-  shows again. A ball that the model explains beside a robot (at rest against
-  it, rolling past) is filtered as before; 0 turns the push model off. The
-  robots' poses may be a frame older than the ball's (the node keeps the
-  newest of each team), which ``contact_distance`` allows for.
+  centre is within ``contact_distance`` of the ball (its position before the
+  step, or the detection) is taken as a push. The step is predicted again
+  with the noise of an unknown velocity change of std
+  ``contact_velocity_std`` per axis at its start (``sigma^2 [[dt^2, dt],
+  [dt, 1]]`` on (position, velocity), reflected with the state if the ball
+  also bounces), and the detection is gated against that prediction: if it
+  passes, it is fused at once (status 'push') instead of at the third gated
+  detection; if not, it is gated as before. A frame without a detection
+  while a robot is beside the ball (the robot often hides the ball it
+  pushes) gets the same noise (its status stays 'coasting'), so that the
+  ball is taken back where it shows again. A ball that the model explains
+  beside a robot (at rest against it, rolling past) is filtered as before.
+  ``contact_velocity_std`` 0 turns the push model off. The price: a single
+  wrong detection beside a robot (a partly hidden ball) is fused too; one 1.5
+  cm off a resting ball moves the estimate 15 mm with 0.45 m/s for a frame
+  or two. Requiring the shift to point away from the robot, as a push along
+  the centres' line would, lost most of the gain in bench/perception.py. The
+  ball_filter node passes the robots of the frame before the ball's (it
+  takes a frame's ball before its robots), which ``contact_distance``
+  allows for.
 * With no accepted measurement for more than ``max_coast_time`` the track is
   'lost'; the next finite measurement starts a new one ('init': position from
   the measurement, velocity 0 with std ``init_velocity_std``).
@@ -185,7 +194,7 @@ class BallFilterParams:
     # ...and a speed (m/s) at most this (faster "lines" are outlier noise).
     kick_max_speed: float = 8.0
     # A robot centre this near the ball (m) may push it within the step: R + r = 8.1 cm,
-    # plus 3 cm for a robot pose a frame old at 1 m/s...
+    # plus about 3 cm for a robot pose a frame old (3.3 cm at 1 m/s)...
     contact_distance: float = 0.11
     # ...and the push's velocity change has this std (m/s; 0: no push model). A robot at
     # 1 m/s sends a resting ball off at about 1.2 m/s.
@@ -491,10 +500,21 @@ def _cv_F(dt: float) -> np.ndarray:
     return F
 
 
+def _centres(robots) -> np.ndarray:
+    """(N, 2) from robot centres or poses ((N, 2) or (N, >= 2): x and y are read)."""
+    rob = np.asarray(robots, dtype=float)
+    if rob.size == 0:
+        return np.zeros((0, 2))
+    if rob.ndim != 2 or rob.shape[1] < 2:
+        raise ValueError(f"robots must be (N, 2) centres or (N, 3) poses, got shape {rob.shape}")
+    return rob[:, :2]
+
+
 def robot_contact(points, robots, distance: float) -> bool:
-    """Whether a robot centre of `robots` ((N, 2)) is within `distance` of one of `points` ((K, 2))."""
+    """Whether a robot centre of `robots` ((N, 2), or poses (N, 3)) is within `distance` of one of
+    `points` ((K, 2))."""
     pts = np.asarray(points, dtype=float).reshape(-1, 2)
-    rob = np.asarray(robots, dtype=float).reshape(-1, 2)
+    rob = _centres(robots)
     if len(pts) == 0 or len(rob) == 0:
         return False
     d2 = np.sum((pts[:, None, :] - rob[None, :, :]) ** 2, axis=2)
@@ -567,8 +587,9 @@ class BallFilter:
     def update(self, t: float, z: Optional[Sequence[float]] = None, robots=None) -> BallEstimate:
         """Process the detection `z` = (x, y) taken at time `t` (None: missed frame).
 
-        `robots` (optional): (N, 2) robot centres of about this frame, both teams; a robot
-        within ``contact_distance`` lets this step allow for a push (see the module doc).
+        `robots` (optional): (N, 2) robot centres (or (N, 3) poses) of both teams, from this
+        frame or the one before; a robot within ``contact_distance`` lets this step allow for a
+        push (see the module doc).
         """
         try:
             t = float(t)
@@ -654,7 +675,11 @@ class BallFilter:
             Q[np.ix_((0, 2), (0, 2))] += qx
             Q[np.ix_((1, 3), (1, 3))] += qy
         if pushed:
-            Q += _push_Q(dt, p.contact_velocity_std)
+            Qp = _push_Q(dt, p.contact_velocity_std)
+            if fx != 1.0 or fy != 1.0:   # a bounce after the push: reflect it as the state is
+                M = np.diag([fx, fy, fx, fy])
+                Qp = M @ Qp @ M
+            Q += Qp
         mean = np.array([[x1], [y1], [vx1], [vy1]])
         self.kf.predict(u=mean - F @ self.kf.x, B=_I4, F=F, Q=Q)
 

@@ -3,8 +3,10 @@
 Every camera frame arrives as /vision/<team> (always published); a frame
 without a /vision/ball message is a missed detection and the filter coasts.
 Both outputs carry the camera frame's stamp; prediction poses carry their
-future stamps. The robots of both /vision/<team> topics (the newest frame of
-each) tell the filter when a robot may have pushed the ball.
+future stamps. The robots of both /vision/<team> topics tell the filter when
+a robot may have pushed the ball: the newest frame of each team that has
+arrived, which for a frame with a ball is the frame before (the ball is
+taken first).
 """
 from __future__ import annotations
 
@@ -93,8 +95,8 @@ class BallFilterNode(Node):
         self.last_ns = ns
         est = self.filter.update(ns / NS, z, np.vstack(list(self.robots.values())))
         if est.status != self.status:
-            # Tracking, coasting and gating alternate all the time: debug level.
-            # Losing the track and kick resets are worth a line at info.
+            # Tracking, coasting, gating, pushes and kick resets alternate all the time: debug
+            # level. Losing and starting a track are worth a line at info.
             log = self.get_logger().info if est.status in ("lost", "init") else self.get_logger().debug
             log(f"ball track: {est.status}")
             self.status = est.status

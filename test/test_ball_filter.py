@@ -507,6 +507,20 @@ def test_robot_contact_is_a_distance_between_centres():
     assert robot_contact([(0.0, 0.0), (0.95, 0.5)], FAR, 0.11)     # any of the points
     assert not robot_contact([(0.0, 0.0)], np.zeros((0, 2)), 0.11)   # no robots seen
     assert robot_contact([(0.0, 0.0)], [(0.11, 0.0)], 0.11)          # the distance itself counts
+    assert robot_contact([(0.0, 0.0)], [(2.0, 2.0, 0.0), (0.05, 0.0, 1.0)], 0.11)   # poses: x, y read
+    with pytest.raises(ValueError):
+        robot_contact([(0.0, 0.0)], [0.05, 0.0, 1.0, 2.0], 0.11)      # flat numbers are not centres
+
+
+def test_a_detection_far_beyond_a_push_is_still_gated():
+    """Beside a robot the gate widens by the push's spread (3.3 cm per axis at 1 m/s std), not
+    without bound: a detection 30 cm off is gated, and the estimate stays."""
+    rng = np.random.default_rng(7)
+    f = BallFilter()
+    for k in range(20):
+        f.update(k * DT, noisy(rng, 0.0, 0.0), ROBOT)
+    est = f.update(20 * DT, (0.3, 0.0), ROBOT)
+    assert est.status == "gated" and abs(est.x) < 0.005
 
 
 def _pushed(robots, params=BallFilterParams(), seed=4):

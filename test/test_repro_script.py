@@ -7,7 +7,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "bench"))
 
 import repro  # noqa: E402
 
-STATS = {"lockstep_timeouts": 0, "frames": 9, "wall_s": 1.0}
+STATS = {"lockstep_timeouts": 0, "deadline_flushes": 0, "late_bench_frames": 9, "frames": 9, "wall_s": 1.0}
 
 
 def trial(i, traj, success=True, ages=None):
@@ -49,3 +49,10 @@ def test_a_differing_trial_is_found_with_its_first_frame(tmp_path):
     rows, bad = repro.compare([repro.load(p) for p in (one, two, three)])
     assert bad == {2: [(1, (1, 1 / 30))]}
     assert [r[3] for r in rows] == ["-", 1, 0]
+
+
+def test_a_run_with_fewer_trials_differs(tmp_path):
+    one = write(tmp_path / "1.jsonl", [trial(0, A), trial(1, A)])
+    two = write(tmp_path / "2.jsonl", [trial(0, A)])
+    _, bad = repro.compare([repro.load(one), repro.load(two)])
+    assert bad == {2: [(1, None)]}
