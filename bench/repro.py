@@ -16,8 +16,9 @@ trajectories differ from run 1's and the first frame where they do, the
 target ages, and each run's counters that depend on wall time (lockstep
 timeouts, the radio bridge's deadline flushes) or on the order of callbacks
 (bench frames handled after the sim had stepped on). Exit status 0 if every
-trial is the same in every run, 1 if one differs, 3 if a run failed (its
-output is kept), 2 for bad arguments.
+trial is the same in every run, 1 if one differs (or on an error), 3 if a
+run failed (its output is kept), 2 for bad arguments, 130 / 143 when
+stopped by Ctrl-C / SIGTERM (the runs are stopped too).
 """
 from __future__ import annotations
 
@@ -25,6 +26,7 @@ import argparse
 import json
 import os
 import shutil
+import signal
 import subprocess
 import sys
 import tempfile
@@ -134,6 +136,7 @@ def main() -> int:
         worker(args.n, args.seed, *args.worker)
         return 0
     t0 = time.perf_counter()
+    signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))   # a SIGTERM runs the cleanup below too
     print(f"bench/repro.py --n {args.n} --seed {args.seed} --runs {args.runs} --jobs {args.jobs}")
     base = int(os.environ["ROS_DOMAIN_ID"])   # common.py set one for this process if none was given
     tmp = tempfile.mkdtemp(prefix="cmsoccer_repro_")
@@ -157,18 +160,18 @@ def main() -> int:
                     if proc.returncode != 0:
                         failed.append(k + 1)
                     progress(f"run {k + 1}: exit {proc.returncode}")
-    finally:   # Ctrl-C or an error: no run is left behind
+        if failed:
+            return 3
+        rows, bad = compare([load(p) for p in outs])
+    finally:   # Ctrl-C, SIGTERM or an error: no run is left behind, and the outputs only if one failed
         for _, proc in running:
             proc.terminate()
         for _, proc in running:
             proc.wait()
-        if running and not failed:
+        if failed:
+            print(f"runs {failed} failed; their output is in {tmp}", file=sys.stderr)
+        else:
             shutil.rmtree(tmp, ignore_errors=True)
-    if failed:
-        print(f"runs {failed} failed; their output is in {tmp}")
-        return 3
-    rows, bad = compare([load(p) for p in outs])
-    shutil.rmtree(tmp)
     print()
     print(table(["run", "trials", "successes", "trials differing from run 1",
                  "target age at the controller, frames: share of frames", "lockstep timeouts",

@@ -59,22 +59,27 @@ Gating and kick reset
   step, or the detection) is taken as a push. The step is predicted again
   with the noise of an unknown velocity change of std
   ``contact_velocity_std`` per axis at its start (``sigma^2 [[dt^2, dt],
-  [dt, 1]]`` on (position, velocity), reflected with the state if the ball
-  also bounces), and the detection is gated against that prediction: if it
+  [dt, 1]]`` on (position, velocity); if the ball also bounces in the step,
+  the bounce scales it on that axis by the restitution, as it scales the
+  state), and the detection is gated against that prediction: if it
   passes, it is fused at once (status 'push') instead of at the third gated
-  detection; if not, it is gated as before. A frame without a detection
+  detection; if not, it is gated exactly as without the robot (the wider
+  prediction is dropped). A frame without a detection
   while a robot is beside the ball (the robot often hides the ball it
   pushes) gets the same noise (its status stays 'coasting'), so that the
-  ball is taken back where it shows again. A ball that the model explains
-  beside a robot (at rest against it, rolling past) is filtered as before.
+  ball is taken back where it shows again. A detection that the model
+  explains beside a robot (a ball at rest against it, rolling past) is fused
+  exactly as without the robot.
   ``contact_velocity_std`` 0 turns the push model off. The price: a single
-  wrong detection beside a robot (a partly hidden ball) is fused too; one 1.5
-  cm off a resting ball moves the estimate 15 mm with 0.45 m/s for a frame
-  or two. Requiring the shift to point away from the robot, as a push along
-  the centres' line would, lost most of the gain in bench/perception.py. The
-  ball_filter node passes the robots of the frame before the ball's (it
-  takes a frame's ball before its robots), which ``contact_distance``
-  allows for.
+  wrong detection beside a robot (a partly hidden ball) within about 11 cm
+  of the prediction is fused too; one 1.5 cm off a resting ball moves the
+  estimate 15 mm and gives it a false velocity of 0.4-0.5 m/s, changing
+  sign, for 3 frames; one 10 cm off, a false 3 m/s until the kick reset. Requiring the shift to point away from the robot,
+  as a push along the centres' line would, lost much of the gain in
+  bench/perception.py. In the in-process executor the ball_filter node
+  passes the robots of the frame before the ball's (it takes a frame's ball
+  before its robots); across processes, whichever frame arrived last. The
+  margin in ``contact_distance`` allows for that.
 * With no accepted measurement for more than ``max_coast_time`` the track is
   'lost'; the next finite measurement starts a new one ('init': position from
   the measurement, velocity 0 with std ``init_velocity_std``).
@@ -620,9 +625,13 @@ class BallFilter:
             near = [before[0][:2, 0]] + ([zz] if zz is not None else [])
             if robot_contact(near, robots, self.params.contact_distance):
                 # unseen or gated with a robot beside it: predict again allowing for a push
+                plain = (self.kf.x.copy(), self.kf.P.copy())
                 self.kf.x, self.kf.P = before
                 self._predict(dt, pushed=True)
                 status = "push"
+                if zz is not None and self._mahalanobis2(zz) > self.params.gate_chi2:
+                    self.kf.x, self.kf.P = plain   # not a push either: gated as without the robot
+                    status = "tracking"
         if zz is None:
             status = "coasting"
         elif self._mahalanobis2(zz) <= self.params.gate_chi2:
@@ -676,7 +685,7 @@ class BallFilter:
             Q[np.ix_((1, 3), (1, 3))] += qy
         if pushed:
             Qp = _push_Q(dt, p.contact_velocity_std)
-            if fx != 1.0 or fy != 1.0:   # a bounce after the push: reflect it as the state is
+            if fx != 1.0 or fy != 1.0:   # a bounce after the push scales it as it scales the state
                 M = np.diag([fx, fy, fx, fy])
                 Qp = M @ Qp @ M
             Q += Qp

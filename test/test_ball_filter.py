@@ -521,6 +521,34 @@ def test_a_detection_far_beyond_a_push_is_still_gated():
         f.update(k * DT, noisy(rng, 0.0, 0.0), ROBOT)
     est = f.update(20 * DT, (0.3, 0.0), ROBOT)
     assert est.status == "gated" and abs(est.x) < 0.005
+    g = BallFilter()       # the same frames without the robot: the same estimate and covariance
+    rng = np.random.default_rng(7)
+    for k in range(20):
+        g.update(k * DT, noisy(rng, 0.0, 0.0))
+    ref = g.update(20 * DT, (0.3, 0.0))
+    assert (est.x, est.vx, est.status) == (ref.x, ref.vx, ref.status) and np.array_equal(est.P, ref.P)
+    # a second such detection is gated too (no wider prediction left behind), the third resets
+    assert f.update(21 * DT, (0.3, 0.0), ROBOT).status == "gated"
+    assert f.update(22 * DT, (0.3, 0.0), ROBOT).status == "kick_reset"
+
+
+def test_a_bounce_in_the_pushed_step_scales_the_push_noise_on_its_axis():
+    """Ball 1 cm from the side wall rolling at it, a robot beside, no detection: the push noise on
+    y (the bounced axis) is scaled by the restitution squared, on x it is whole."""
+    f = BallFilter()
+    y0 = YL - 0.01
+    f.update(0.0, (0.0, y0))
+    f.kf.x[:, 0] = [0.0, y0, 0.0, 0.6]
+    robot = np.array([[0.0, y0 - 0.081]])
+    f.update(DT, None, robot)
+    g = BallFilter()
+    g.update(0.0, (0.0, y0))
+    g.kf.x[:, 0] = [0.0, y0, 0.0, 0.6]
+    g.update(DT, None)
+    e = BallFilterParams().wall_restitution
+    added_x, added_y = f.P[2, 2] - g.P[2, 2], f.P[3, 3] - g.P[3, 3]
+    assert added_x == pytest.approx(1.0, rel=1e-9)
+    assert added_y == pytest.approx(e * e, rel=1e-9)
 
 
 def _pushed(robots, params=BallFilterParams(), seed=4):
