@@ -526,22 +526,23 @@ def robot_contact(points, robots, distance: float) -> bool:
     return bool(np.any(d2 <= distance * distance))
 
 
+def _axes_Q(pp: float, pv: float, vv: float) -> np.ndarray:
+    """4x4 covariance of [x, y, vx, vy] with the same [[pp, pv], [pv, vv]] on each axis."""
+    Q = np.zeros((4, 4))
+    Q[0, 0] = Q[1, 1] = pp
+    Q[0, 2] = Q[2, 0] = Q[1, 3] = Q[3, 1] = pv
+    Q[2, 2] = Q[3, 3] = vv
+    return Q
+
+
 def _push_Q(dt: float, sigma: float) -> np.ndarray:
     """Covariance of an unknown velocity change of std `sigma` per axis at the start of a `dt` step."""
-    Q = np.zeros((4, 4))
     s2 = sigma * sigma
-    Q[0, 0] = Q[1, 1] = s2 * dt * dt
-    Q[0, 2] = Q[2, 0] = Q[1, 3] = Q[3, 1] = s2 * dt
-    Q[2, 2] = Q[3, 3] = s2
-    return Q
+    return _axes_Q(s2 * dt * dt, s2 * dt, s2)
 
 
 def _cv_Q(dt: float, q: float) -> np.ndarray:
-    Q = np.zeros((4, 4))
-    Q[0, 0] = Q[1, 1] = q * dt ** 3 / 3.0
-    Q[0, 2] = Q[2, 0] = Q[1, 3] = Q[3, 1] = q * dt ** 2 / 2.0
-    Q[2, 2] = Q[3, 3] = q * dt
-    return Q
+    return _axes_Q(q * dt ** 3 / 3.0, q * dt ** 2 / 2.0, q * dt)
 
 
 class BallFilter:
@@ -609,6 +610,7 @@ class BallFilter:
                 raise ValueError(f"z must be (x, y) or None, got shape {np.shape(z)}")
             if not np.all(np.isfinite(zz)):
                 return self._reject("rejected_nan")
+        rob = None if robots is None else _centres(robots)   # a bad shape raises before any change
         self._t = t
         if not self._tracking:
             if zz is None:
@@ -616,25 +618,28 @@ class BallFilter:
             self._start(t, zz)
             return self._emit(self._snapshot(t, "init"))
         dt = t - self._t_state
-        before = (self.kf.x.copy(), self.kf.P.copy())
+        push_model = rob is not None and self.params.contact_velocity_std > 0.0
+        before = (self.kf.x.copy(), self.kf.P.copy()) if push_model else None
         self._predict(dt)
         self._t_state = t
+        gate = self.params.gate_chi2
+        m2 = None if zz is None else self._mahalanobis2(zz)
         status = "tracking"
-        if robots is not None and self.params.contact_velocity_std > 0.0 and (
-                zz is None or self._mahalanobis2(zz) > self.params.gate_chi2):
-            near = [before[0][:2, 0]] + ([zz] if zz is not None else [])
-            if robot_contact(near, robots, self.params.contact_distance):
-                # unseen or gated with a robot beside it: predict again allowing for a push
-                plain = (self.kf.x.copy(), self.kf.P.copy())
-                self.kf.x, self.kf.P = before
-                self._predict(dt, pushed=True)
-                status = "push"
-                if zz is not None and self._mahalanobis2(zz) > self.params.gate_chi2:
-                    self.kf.x, self.kf.P = plain   # not a push either: gated as without the robot
-                    status = "tracking"
+        if (push_model and (zz is None or m2 > gate)
+                and robot_contact([before[0][:2, 0]] + ([zz] if zz is not None else []), rob,
+                                  self.params.contact_distance)):
+            # unseen or gated with a robot beside it: predict again allowing for a push
+            plain = (self.kf.x.copy(), self.kf.P.copy())
+            self.kf.x, self.kf.P = before
+            self._predict(dt, pushed=True)
+            m2_push = None if zz is None else self._mahalanobis2(zz)
+            if zz is None or m2_push <= gate:
+                status, m2 = "push", m2_push
+            else:
+                self.kf.x, self.kf.P = plain   # not a push either: gated as without the robot
         if zz is None:
             status = "coasting"
-        elif self._mahalanobis2(zz) <= self.params.gate_chi2:
+        elif m2 <= gate:
             self.kf.update(zz)
             self._t_fused = t
             self._gated.clear()

@@ -56,6 +56,7 @@ class BallFilterNode(Node):
         self.filter = BallFilter(self.params)
         self.last_ns = -1
         self.status = None
+        self.team = p.team
         self.robots = {team: np.zeros((0, 2)) for team in TEAMS}   # newest centres seen, per team
         self.pub_state = self.create_publisher(topics.BALL_STATE.type, topics.BALL_STATE.name, topics.BALL_STATE.qos)
         self.pub_pred = self.create_publisher(topics.BALL_PREDICTION.type, topics.BALL_PREDICTION.name,
@@ -66,10 +67,9 @@ class BallFilterNode(Node):
                                  topics.VISION_BALL.qos)
         tick = topics.vision_team(p.team)
         self.create_subscription(tick.type, tick.name, self.on_frame, tick.qos)
-        theirs = topics.vision_team(other_team(p.team))
-        self.create_subscription(theirs.type, theirs.name,
-                                 lambda m, team=other_team(p.team): self._robots(team, m), theirs.qos)
-        self.team = p.team
+        other = other_team(p.team)
+        theirs = topics.vision_team(other)
+        self.create_subscription(theirs.type, theirs.name, lambda m: self._robots(other, m), theirs.qos)
 
     def _robots(self, team: str, msg) -> None:
         self.robots[team] = convert.positions(msg.poses)
