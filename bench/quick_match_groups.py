@@ -2,7 +2,7 @@
 
     python bench/quick_match_groups.py --group "no kicker" A.txt B.txt --group "kicker" C.txt D.txt
                                        [--baseline "no kicker"] [--png docs/img/bench_quick_match_kick.png]
-                                       [--title TEXT]
+                                       [--title TEXT] [--confirm N_PLANNED [--earlier-look N]]
 
 Each group is the saved output of one or more bench/quick_match.py runs played
 under one condition (as --from-output reads them). Prints, per group and
@@ -16,6 +16,12 @@ at most the second, each with 95 % confidence.
 group's selectors, paired by seed (a seed's match is reproducible while the play
 is unchanged, so a condition played on seeds the defaults already played needs
 no new baseline run; across a change of play the pairing is by seed only).
+--confirm N_PLANNED reads the paired rows as a look at a confirmation run
+planned for N_PLANNED paired seeds (bench/sequential.py): each gets its z
+(mean / standard error), its information fraction t = n / N_PLANNED and the
+O'Brien-Fleming boundary z must reach at this look, one-sided 0.05;
+--earlier-look N says that the run was already looked at after N paired seeds
+(the boundary then is the second look's).
 """
 from __future__ import annotations
 
@@ -24,6 +30,7 @@ import textwrap
 
 from common import finish_goal_chart, pyplot, table  # noqa: I001
 from quick_match import mean_se, per_10_min, rows_from_output, selector_totals
+from sequential import boundaries
 
 
 def summarise(results: list) -> tuple[list, tuple | None]:
@@ -60,9 +67,23 @@ def one_sided_bounds(mean: float, se: float, z: float = Z_95_ONE_SIDED) -> tuple
     return mean - z * se, mean + z * se
 
 
-def _paired_cells(n: int, m: float, se: float) -> list:
+def confirmation_look(n: int, mean: float, se: float, planned: int, earlier: int = 0) -> tuple[float, float, float]:
+    """(z, t, boundary) of a look after n paired seeds at a run planned for `planned`, already looked at
+    after `earlier` seeds (0: this is the first look); one-sided 0.05, O'Brien-Fleming spending."""
+    if not 0 <= earlier < n:
+        raise ValueError(f"an earlier look must come before this one: {earlier} seeds, now {n}")
+    t = min(n / planned, 1.0)
+    looks = [earlier / planned, t] if earlier else [t]
+    return mean / se, t, boundaries(looks)[-1]
+
+
+def _paired_cells(n: int, m: float, se: float, confirm: tuple = ()) -> list:
     lo, hi = one_sided_bounds(m, se)
-    return [n, "", "", f"{m:+.2f} +- {se:.2f}", f"{lo:+.2f} .. {hi:+.2f}"]
+    cells = [n, "", "", f"{m:+.2f} +- {se:.2f}", f"{lo:+.2f} .. {hi:+.2f}"]
+    if confirm:
+        z, t, c = confirmation_look(n, m, se, *confirm)
+        cells.append(f"z {z:+.2f}, t {t:.2f}: needs {c:.2f}, {'crossed' if z >= c else 'not crossed'}")
+    return cells
 
 
 def paired_against(results: list, baseline: list) -> list:
@@ -80,7 +101,14 @@ def main() -> None:
     ap.add_argument("--baseline", default="", metavar="LABEL", help="pair every other group with this one, by seed")
     ap.add_argument("--png", default="")
     ap.add_argument("--title", default="quick matches, goal difference per 10 min (mean +- s.e.)")
+    ap.add_argument("--confirm", type=int, default=0, metavar="N_PLANNED",
+                    help="read each paired row as a look at a confirmation run planned for this many seeds")
+    ap.add_argument("--earlier-look", type=int, default=0, metavar="N",
+                    help="with --confirm: the run was looked at before, after N paired seeds")
     a = ap.parse_args()
+    if a.confirm < 0 or (a.earlier_look and not a.confirm) or a.earlier_look < 0:
+        ap.error("--confirm takes a positive number of planned seeds, and --earlier-look needs it")
+    confirm = (a.confirm, a.earlier_look) if a.confirm else ()
     groups, played = [], {}
     for label, *files in a.group:
         if not files:
@@ -96,12 +124,16 @@ def main() -> None:
             out.append([label, sel, n, gf, ga, f"{m:+.2f} +- {se:.2f}", ""])
         if paired:
             n, m, se = paired
-            out.append([label, "paper - always_shoot (paired)", *_paired_cells(n, m, se)])
+            out.append([label, "paper - always_shoot (paired)", *_paired_cells(n, m, se, confirm)])
         if a.baseline and label != a.baseline:
             for sel, bsel, n, m, se in paired_against(played[label], played[a.baseline]):
-                out.append([label, f"{sel} - {a.baseline} {bsel} (paired)", *_paired_cells(n, m, se)])
-    print(table(["condition", "selector", "matches", "goals for", "against", "diff / 10 min",
-                 "paired, one-sided 95 % bounds"], out))
+                out.append([label, f"{sel} - {a.baseline} {bsel} (paired)", *_paired_cells(n, m, se, confirm)])
+    head = ["condition", "selector", "matches", "goals for", "against", "diff / 10 min",
+            "paired, one-sided 95 % bounds"]
+    if confirm:
+        head.append(f"confirmation look (planned {a.confirm})")
+        out = [row + [""] * (len(head) - len(row)) for row in out]
+    print(table(head, out))
     if a.png:
         plt = pyplot()
         sels = list(dict.fromkeys(row[0] for _, rows, _ in groups for row in rows))

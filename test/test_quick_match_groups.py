@@ -46,3 +46,13 @@ def test_one_sided_bounds_are_the_mean_less_and_plus_1645_standard_errors():
     assert lo == pytest.approx(-0.28 - 1.645 * 0.34) and hi == pytest.approx(-0.28 + 1.645 * 0.34)
     assert qg.one_sided_bounds(1.0, 0.0) == (1.0, 1.0)
     assert qg.one_sided_bounds(0.0, 1.0, z=2.0) == (-2.0, 2.0)
+
+
+def test_a_confirmation_look_gives_z_the_information_fraction_and_its_boundary():
+    z, t, c = qg.confirmation_look(160, 1.0, 0.5, planned=400)
+    assert (z, t) == (pytest.approx(2.0), pytest.approx(0.4))
+    assert c == pytest.approx(2.887, abs=1e-3)  # O'Brien-Fleming, first look at 0.4
+    z, t, c = qg.confirmation_look(400, 0.6, 0.3, planned=400, earlier=160)
+    assert t == 1.0 and c == pytest.approx(1.651, abs=2e-3)
+    with pytest.raises(ValueError):
+        qg.confirmation_look(100, 1.0, 0.5, planned=400, earlier=160)
