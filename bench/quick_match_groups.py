@@ -2,7 +2,7 @@
 
     python bench/quick_match_groups.py --group "no kicker" A.txt B.txt --group "kicker" C.txt D.txt
                                        [--baseline "no kicker"] [--png docs/img/bench_quick_match_kick.png]
-                                       [--title TEXT] [--confirm N_PLANNED [--earlier-look N]]
+                                       [--title TEXT] [--confirm N_PLANNED [--earlier-look N] [--final]]
 
 Each group is the saved output of one or more bench/quick_match.py runs played
 under one condition (as --from-output reads them). Prints, per group and
@@ -21,11 +21,16 @@ planned for N_PLANNED paired seeds (bench/sequential.py): each gets its z
 (mean / standard error), its information fraction t = n / N_PLANNED and the
 O'Brien-Fleming boundary z must reach at this look, one-sided 0.05;
 --earlier-look N says that the run was already looked at after N paired seeds
-(the boundary then is the second look's).
+(the boundary then is the second look's); --final says this look ends the run
+before N_PLANNED and spends all the alpha left. The column is printed on
+every paired row; the statistic is the one row the run fixed in advance
+(docs/team_play.md's: the option's paper minus the always-shoot group's
+always_shoot, with --baseline naming that group).
 """
 from __future__ import annotations
 
 import argparse
+import math
 import textwrap
 
 from common import finish_goal_chart, pyplot, table  # noqa: I001
@@ -67,14 +72,22 @@ def one_sided_bounds(mean: float, se: float, z: float = Z_95_ONE_SIDED) -> tuple
     return mean - z * se, mean + z * se
 
 
-def confirmation_look(n: int, mean: float, se: float, planned: int, earlier: int = 0) -> tuple[float, float, float]:
+def confirmation_look(n: int, mean: float, se: float, planned: int, earlier: int = 0,
+                      final: bool = False) -> tuple[float, float, float]:
     """(z, t, boundary) of a look after n paired seeds at a run planned for `planned`, already looked at
-    after `earlier` seeds (0: this is the first look); one-sided 0.05, O'Brien-Fleming spending."""
+    after `earlier` seeds (0: this is the first look); one-sided 0.05, O'Brien-Fleming spending.
+    `final`: this look ends the run short of the plan and spends all the alpha left (t = 1)."""
+    if not 0 < n <= planned:
+        raise ValueError(f"a look needs 1 to {planned} paired seeds (the plan), got {n}")
     if not 0 <= earlier < n:
         raise ValueError(f"an earlier look must come before this one: {earlier} seeds, now {n}")
-    t = min(n / planned, 1.0)
-    looks = [earlier / planned, t] if earlier else [t]
-    return mean / se, t, boundaries(looks)[-1]
+    t = 1.0 if final else n / planned
+    if earlier:
+        c = boundaries([earlier / planned, t], rho=math.sqrt(earlier / n))[-1]
+    else:
+        c = boundaries([t])[-1]
+    z = mean / se if se > 0 else math.copysign(math.inf, mean) if mean else 0.0
+    return z, t, c
 
 
 def _paired_cells(n: int, m: float, se: float, confirm: tuple = ()) -> list:
@@ -94,6 +107,21 @@ def paired_against(results: list, baseline: list) -> list:
             if (d := paired_difference(mine, theirs)) is not None]
 
 
+def _rows(groups: list, played: dict, baseline: str, confirm: tuple) -> list:
+    """The printed table's rows: each group's selectors, then its paired differences."""
+    out = []
+    for label, rows, paired in groups:
+        for sel, n, gf, ga, m, se in rows:
+            out.append([label, sel, n, gf, ga, f"{m:+.2f} +- {se:.2f}", ""])
+        if paired:
+            n, m, se = paired
+            out.append([label, "paper - always_shoot (paired)", *_paired_cells(n, m, se, confirm)])
+        if baseline and label != baseline:
+            for sel, bsel, n, m, se in paired_against(played[label], played[baseline]):
+                out.append([label, f"{sel} - {baseline} {bsel} (paired)", *_paired_cells(n, m, se, confirm)])
+    return out
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--group", nargs="+", action="append", required=True, metavar=("LABEL", "FILE"),
@@ -101,14 +129,18 @@ def main() -> None:
     ap.add_argument("--baseline", default="", metavar="LABEL", help="pair every other group with this one, by seed")
     ap.add_argument("--png", default="")
     ap.add_argument("--title", default="quick matches, goal difference per 10 min (mean +- s.e.)")
-    ap.add_argument("--confirm", type=int, default=0, metavar="N_PLANNED",
+    ap.add_argument("--confirm", type=int, default=None, metavar="N_PLANNED",
                     help="read each paired row as a look at a confirmation run planned for this many seeds")
     ap.add_argument("--earlier-look", type=int, default=0, metavar="N",
                     help="with --confirm: the run was looked at before, after N paired seeds")
+    ap.add_argument("--final", action="store_true",
+                    help="with --confirm: this look ends the run short of the plan (spends all the alpha left)")
     a = ap.parse_args()
-    if a.confirm < 0 or (a.earlier_look and not a.confirm) or a.earlier_look < 0:
-        ap.error("--confirm takes a positive number of planned seeds, and --earlier-look needs it")
-    confirm = (a.confirm, a.earlier_look) if a.confirm else ()
+    if a.confirm is None and (a.earlier_look or a.final):
+        ap.error("--earlier-look and --final need --confirm")
+    if a.confirm is not None and (a.confirm <= 0 or not 0 <= a.earlier_look < a.confirm):
+        ap.error("--confirm takes a positive number of planned seeds, and --earlier-look fewer than that")
+    confirm = (a.confirm, a.earlier_look, a.final) if a.confirm else ()
     groups, played = [], {}
     for label, *files in a.group:
         if not files:
@@ -118,16 +150,10 @@ def main() -> None:
         groups.append((label, *summarise(results)))
     if a.baseline and a.baseline not in played:
         ap.error(f"--baseline {a.baseline!r} is not a --group label")
-    out = []
-    for label, rows, paired in groups:
-        for sel, n, gf, ga, m, se in rows:
-            out.append([label, sel, n, gf, ga, f"{m:+.2f} +- {se:.2f}", ""])
-        if paired:
-            n, m, se = paired
-            out.append([label, "paper - always_shoot (paired)", *_paired_cells(n, m, se, confirm)])
-        if a.baseline and label != a.baseline:
-            for sel, bsel, n, m, se in paired_against(played[label], played[a.baseline]):
-                out.append([label, f"{sel} - {a.baseline} {bsel} (paired)", *_paired_cells(n, m, se, confirm)])
+    try:
+        out = _rows(groups, played, a.baseline, confirm)
+    except ValueError as e:
+        ap.error(f"--confirm: {e}")
     head = ["condition", "selector", "matches", "goals for", "against", "diff / 10 min",
             "paired, one-sided 95 % bounds"]
     if confirm:

@@ -41,9 +41,12 @@ def _cross_second(c1: float, c2: float, rho: float) -> float:
     return float(np.trapezoid(pdf * tail, z1))
 
 
-def boundaries(fractions: list[float], alpha: float = 0.05) -> list[float]:
+def boundaries(fractions: list[float], alpha: float = 0.05, rho: float | None = None) -> list[float]:
     """The z each look must reach, for looks at the given increasing information fractions
-    (one or two; the last may be 1.0, the planned end)."""
+    (one or two; the last may be 1.0, the planned end). The two looks' z are correlated by
+    sqrt(t1 / t2) when each fraction is its look's share of the plan; a last look that spends what
+    is left before the plan is full (fraction 1.0 on fewer seeds) passes the true correlation,
+    sqrt(n1 / n2), as rho."""
     if not 1 <= len(fractions) <= 2:
         raise ValueError(f"one or two looks are supported, got {len(fractions)}")
     if any(b <= a for a, b in zip(fractions, fractions[1:])):
@@ -54,9 +57,11 @@ def boundaries(fractions: list[float], alpha: float = 0.05) -> list[float]:
         return [c1]
     t2 = fractions[1]
     target = obf_spent(t2, alpha) - obf_spent(t1, alpha)
-    rho = math.sqrt(t1 / t2)
+    rho = math.sqrt(t1 / t2) if rho is None else rho
+    if not 0.0 < rho < 1.0:
+        raise ValueError(f"the looks' correlation must be in (0, 1), got {rho}")
     lo, hi = 0.0, 6.0  # _cross_second falls as c2 rises
-    for _ in range(60):
+    for _ in range(40):
         mid = 0.5 * (lo + hi)
         if _cross_second(c1, mid, rho) > target:
             lo = mid

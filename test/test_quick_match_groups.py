@@ -56,3 +56,18 @@ def test_a_confirmation_look_gives_z_the_information_fraction_and_its_boundary()
     assert t == 1.0 and c == pytest.approx(1.651, abs=2e-3)
     with pytest.raises(ValueError):
         qg.confirmation_look(100, 1.0, 0.5, planned=400, earlier=160)
+    with pytest.raises(ValueError):
+        qg.confirmation_look(401, 1.0, 0.5, planned=400)
+
+
+def test_a_last_look_short_of_the_plan_spends_all_the_alpha_left():
+    # 160 seeds looked at, then the run ends at 300 of 400: the last look must reach less than it
+    # would at 300 as an interim, and about the fixed bound, since the first look spent little
+    _, t, c = qg.confirmation_look(300, 1.0, 0.5, planned=400, earlier=160, final=True)
+    _, _, interim = qg.confirmation_look(300, 1.0, 0.5, planned=400, earlier=160)
+    assert t == 1.0 and c < interim and c == pytest.approx(1.65, abs=0.02)
+
+
+def test_a_look_with_no_spread_gives_an_infinite_or_zero_z():
+    assert qg.confirmation_look(50, 2.0, 0.0, planned=400)[0] == float("inf")
+    assert qg.confirmation_look(50, 0.0, 0.0, planned=400)[0] == 0.0
