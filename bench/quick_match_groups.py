@@ -72,15 +72,19 @@ def one_sided_bounds(mean: float, se: float, z: float = Z_95_ONE_SIDED) -> tuple
     return mean - z * se, mean + z * se
 
 
+class LookError(ValueError):
+    """A confirmation look that the plan does not allow (too many seeds, or an earlier look not earlier)."""
+
+
 def confirmation_look(n: int, mean: float, se: float, planned: int, earlier: int = 0,
                       final: bool = False) -> tuple[float, float, float]:
     """(z, t, boundary) of a look after n paired seeds at a run planned for `planned`, already looked at
     after `earlier` seeds (0: this is the first look); one-sided 0.05, O'Brien-Fleming spending.
     `final`: this look ends the run short of the plan and spends all the alpha left (t = 1)."""
     if not 0 < n <= planned:
-        raise ValueError(f"a look needs 1 to {planned} paired seeds (the plan), got {n}")
+        raise LookError(f"a look needs 1 to {planned} paired seeds (the plan), got {n}")
     if not 0 <= earlier < n:
-        raise ValueError(f"an earlier look must come before this one: {earlier} seeds, now {n}")
+        raise LookError(f"an earlier look must come before this one: {earlier} seeds, now {n}")
     t = 1.0 if final else n / planned
     if earlier:
         c = boundaries([earlier / planned, t], rho=math.sqrt(earlier / n))[-1]
@@ -152,7 +156,7 @@ def main() -> None:
         ap.error(f"--baseline {a.baseline!r} is not a --group label")
     try:
         out = _rows(groups, played, a.baseline, confirm)
-    except ValueError as e:
+    except LookError as e:
         ap.error(f"--confirm: {e}")
     head = ["condition", "selector", "matches", "goals for", "against", "diff / 10 min",
             "paired, one-sided 95 % bounds"]

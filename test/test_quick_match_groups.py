@@ -54,9 +54,9 @@ def test_a_confirmation_look_gives_z_the_information_fraction_and_its_boundary()
     assert c == pytest.approx(2.887, abs=1e-3)  # O'Brien-Fleming, first look at 0.4
     z, t, c = qg.confirmation_look(400, 0.6, 0.3, planned=400, earlier=160)
     assert t == 1.0 and c == pytest.approx(1.651, abs=2e-3)
-    with pytest.raises(ValueError):
+    with pytest.raises(qg.LookError):
         qg.confirmation_look(100, 1.0, 0.5, planned=400, earlier=160)
-    with pytest.raises(ValueError):
+    with pytest.raises(qg.LookError):
         qg.confirmation_look(401, 1.0, 0.5, planned=400)
 
 
