@@ -163,18 +163,41 @@ def test_killed_controller_is_stopped_by_the_watchdog_and_resumes_when_restarted
     assert all(own_command(probe, p, i) for p in probe.full(after_ns=back[0].stamp_ns) for i in range(5))
 
 
+def set_lockstep_timeout(sim, seconds):
+    """Change the sim's lockstep wait mid-run (the node reads its parameter once, at start)."""
+    sim.p.lockstep_timeout = seconds
+    sim._timeout_timer.timer_period_ns = round(seconds * NS)
+
+
+def record_wheels(sim):
+    """[(sim ns, team, robot, v_left, v_right)] of every wheel command the sim's world takes from now on."""
+    taken, set_wheels = [], sim.world.set_wheels
+
+    def spy(team, i, v_left, v_right):
+        taken.append((sim.sim_ns, team, i, v_left, v_right))
+        set_wheels(team, i, v_left, v_right)
+    sim.world.set_wheels = spy
+    return taken
+
+
 def test_killed_vision_stops_every_robot_within_the_vision_timeout_and_play_resumes(executor, spin, ros_context):
-    # With nothing answering the frames while vision is down, lockstep advances on its timeout: keep it short.
     # Opponents stand still: a scripted chaser driving into a stopped robot pushes it at ~0.035 m/s, which the
     # at-rest check (0.02 m/s) cannot tell from driving (it failed 3 runs in 5 so, depending on the match).
-    g = start_graph(executor, spin, ros_context, lockstep_timeout=0.05, opponent="static")
-    probe = g["probe"]
+    # Play up to the kill waits up to the default 0.5 s for each answer. With a 0.05 s wait from the start,
+    # 43 and 44 of the 45 frames timed out in two runs (this one-thread executor answers in about that), so
+    # the match at the kill, and the robots' speeds, differed run to run (CI once found robot 3 still moving
+    # 0.5 s after the stop); with 0.5 s, none did and the robots' commands at the kill were the same.
+    g = start_graph(executor, spin, ros_context, opponent="static")
+    probe, sim = g["probe"], g["sim"]
     run_until(spin, g, 1.5)
     moving = [c.robot_id for c in probe.full()[-1].commands if max(abs(c.v_left), abs(c.v_right)) > MOVING]
     assert len(moving) >= 2, moving
 
     kill(executor, g, "vision")
-    t_kill = g["sim"].sim_ns
+    # With nothing answering the frames while vision is down, lockstep advances on its timeout: keep it short.
+    set_lockstep_timeout(sim, 0.05)
+    wheels = record_wheels(sim)
+    t_kill = sim.sim_ns
     run_until(spin, g, t_kill / NS + 1.0)
     t_last = max(probe.frames)                   # the last frame vision published (some were in flight)
     assert t_last <= t_kill                      # none while it is dead
@@ -183,12 +206,18 @@ def test_killed_vision_stops_every_robot_within_the_vision_timeout_and_play_resu
     assert stop is not None, "no packet stopped the robots after vision died"
     assert stop.stamp_ns - t_last <= VISION_TIMEOUT * NS, (stop.stamp_ns - t_last) / NS
     assert all(stop_of([p], range(5)) for p in down if p.stamp_ns >= stop.stamp_ns)
+    # Each robot comes to rest within 0.5 s of the stop reaching its wheels. That moment is in sim time,
+    # but how many frames after the packet's stamp it comes is not: while the sim advances on its wall-time
+    # timeout, a slow executor lets it run frames ahead before the packet arrives.
     for i in moving:
-        assert probe.at_rest_by(i, stop.stamp_ns, stop.stamp_ns + NS // 2) is not None, i
+        took = next((t for t, team, j, vl, vr in wheels if (team, j) == ("yellow", i) and t >= stop.stamp_ns
+                     and (vl, vr) == (0.0, 0.0)), None)
+        assert took is not None, f"robot {i}'s wheels never took the stop"
+        assert probe.at_rest_by(i, took, took + NS // 2) is not None, (i, took / NS)
 
     # Play again: back to the default lockstep timeout, so that a wall-time stall of this one-thread executor
     # (a loaded machine) cannot advance the sim past unanswered frames and let the watchdog stop robots.
-    g["sim"]._timeout_timer.timer_period_ns = round(0.5 * NS)
+    set_lockstep_timeout(sim, 0.5)
     g["vision"] = VisionTrackerNode(context=ros_context, parameter_overrides=ST)
     executor.add_node(g["vision"])
     t_restart = g["sim"].sim_ns
