@@ -210,7 +210,10 @@ def test_real_time_timer_calls_before_their_moment_change_nothing(executor, spin
     # rclpy's EventsExecutor can run a re-armed timer's callback again for events queued while it
     # was busy. Such calls (here made directly, 40 in a row) must neither compute nor publish
     # frames ahead of real time: the sim stays within its lead and one frame of the wall clock.
-    sim, bridge = run_sim(executor, spin, ros_context, until=0.5, clock="realtime", start_delay=0.2)
+    # At a tenth of real time a frame is due 0.33 s of wall time after the last, so the 40 calls all come
+    # before it even on a slow host (at real time, one with heavy CPU steal made none of them early).
+    sim, bridge = run_sim(executor, spin, ros_context, until=0.2, clock="realtime", start_delay=0.2,
+                          real_time_factor=0.1)
     for _ in range(40):
         sim._on_realtime_timer()
     ahead = (sim.sim_ns - sim._sim_now_ns()) / NS
