@@ -242,6 +242,46 @@ def test_predict_trajectory_sampling_stop_and_edges():
     assert 0.25 < s[:, 1].max() <= 0.28 + 1e-12
 
 
+# --- the filter: kicks, walls, missed frames, bad input -------------------------------------------
+def _kick_run(phase, seed, speed=1.5, heading=0.5):
+    """Ball at rest at (0.1, -0.1) for 1 s, kicked at 1 s + phase * DT."""
+    rng = np.random.default_rng(seed)
+    f = BallFilter()
+    t_kick = 30 * DT + phase * DT
+    out = []
+    for k in range(50):
+        t = k * DT
+        x, y = 0.1, -0.1
+        vx = vy = 0.0
+        if t > t_kick:
+            dx, dy, vx, vy = rolling(t - t_kick, (0.0, 0.0), speed, heading)
+            x, y = x + dx, y + dy
+        est = f.update(t, noisy(rng, x, y))
+        if t > t_kick:
+            out.append((est, math.hypot(vx, vy), math.atan2(vy, vx)))
+    return out
+
+
+@pytest.mark.parametrize("phase", [0.0, 0.25, 0.5, 0.75, 0.95])
+def test_kick_is_picked_up_within_three_frames(phase):
+    """Kick from rest to 1.5 m/s. Measured (5 seeds): the third frame after the
+    kick is a 'kick_reset' with the speed within 5 % (ratios 0.95-1.04) when
+    the kick falls in the first 75 % of a frame interval; a kick later in the
+    interval moves the ball less than the gate (~9 mm) by the next frame, that
+    frame is fused, and the reset comes on the fourth (always at phase >= 0.9,
+    for some seeds at 0.8-0.85). Asserted: speed within 20 % and heading within 10 deg from the
+    pickup frame on (3, or 4 for phase > 0.8), for 5 seeds."""
+    pickup = 3 if phase <= 0.8 else 4
+    for seed in range(5):
+        run = _kick_run(phase, seed)
+        statuses = [e.status for e, _, _ in run]
+        assert "kick_reset" in statuses[:pickup], statuses[:6]
+        for est, true_speed, true_heading in run[pickup - 1:]:
+            assert est.speed == pytest.approx(true_speed, rel=0.2)
+            assert abs(math.remainder(math.atan2(est.vy, est.vx) - true_heading, 2 * math.pi)) < math.radians(10)
+        assert all(s in ("tracking", "kick_reset") for s in statuses[pickup:])
+
+
 def test_ball_placed_elsewhere_is_reacquired_by_a_kick_reset():
     """The referee moves the ball at rest: three gated frames at the new place
     lie on a (zero-speed) line, so the track jumps there."""
