@@ -8,7 +8,6 @@ physics (for the walls), written independently of the module.
 from __future__ import annotations
 
 import math
-import time
 from pathlib import Path
 
 import numpy as np
