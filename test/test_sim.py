@@ -216,8 +216,8 @@ def test_real_time_timer_calls_before_their_moment_change_nothing(executor, spin
                           real_time_factor=0.1)
     for _ in range(40):
         sim._on_realtime_timer()
-    ahead = (sim.sim_ns - sim._sim_now_ns()) / NS
-    assert ahead <= sim.lead.lead + sim.frame_dt_ns / NS
+    ahead = (sim.sim_ns - sim._sim_now_ns()) / NS                    # sim s
+    assert ahead <= sim.lead.lead * sim.p.real_time_factor + sim.frame_dt_ns / NS  # lead is wall s
     assert sim.stats["timer_early"] >= 30
 
 
