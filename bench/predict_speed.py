@@ -20,7 +20,7 @@ from common import progress, table  # noqa: I001
 
 from cmsoccer_control.ball_filter import predict_trajectory
 
-DT, DECEL, RESTITUTION, HORIZON = 1.0 / 30.0, 0.4, 0.36, 2.0
+HORIZON, DT = 2.0, 1.0 / 30.0  # the baseline's steps; predict_trajectory keeps its own physics defaults
 CASES = {"still": (0.0, 0.0, 0.0, 0.0), "slow": (0.0, 0.3, 0.5, 0.2), "fast": (0.0, 0.0, 1.0, 0.5),
          "bounce": (0.5, 0.5, 3.0, 2.0)}
 TARGET_US = 300.0
@@ -50,7 +50,7 @@ def main() -> None:
     rows = []
     for name, c in CASES.items():
         progress(f"timing {name}")
-        ours = best_us(lambda *s: predict_trajectory(*s, HORIZON, DT, DECEL, RESTITUTION), c, a.repeat)
+        ours = best_us(predict_trajectory, (*c, HORIZON, DT), a.repeat)
         base = best_us(straight_line, c, a.repeat)
         rows.append([name, f"{ours:.1f}", f"{base:.1f}", f"{ours / base:.1f}x",
                      "yes" if ours < TARGET_US else "NO"])
