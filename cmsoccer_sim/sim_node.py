@@ -85,7 +85,8 @@ PARAMS = [
     Param("real_time_factor", 1.0, "sim seconds per wall second in realtime mode", 0.1, 10.0),
     Param("answer_warn", 0.033, "real time: warn when the median age of the camera frames the radio answers, over "
           f"{ANSWER_WINDOW:g} s, exceeds this many s (the graph is short of CPU and queues)", 0.001, 10.0),
-    Param("lockstep_timeout", 0.5, "wall seconds lockstep waits for the packet answering a frame", 0.01, 10.0),
+    Param("lockstep_timeout", 0.5, "wall seconds lockstep waits for the packet answering a frame (may be set "
+          "while running: it applies from the next frame's wait)", 0.01, 10.0, read_only=False),
     Param("duration", 0.0, "sim seconds to run, then exit (0 = until stopped)", 0.0, 1e6),
     Param("frame_rate", 30.0, "camera frames per sim second", 1.0, 120.0),
     Param("camera_width", 480, "image width in pixels (480x270 rgb8 = 389 KB fits Fast DDS)", 32, 1920),
@@ -182,6 +183,7 @@ class SimNode(Node):
             self.radio_teams.append(self.opp)
 
         self.wall = Clock(clock_type=ClockType.STEADY_TIME)
+        self.add_post_set_parameters_callback(self._on_parameters_set)
         if p.clock == "lockstep":
             self._timeout_timer = self.create_timer(p.lockstep_timeout, self._on_lockstep_timeout, clock=self.wall)
             self._timeout_timer.cancel()
@@ -493,6 +495,16 @@ class SimNode(Node):
             self._precompute()
         else:
             self._lockstep_next()
+
+    def _on_parameters_set(self, parameters: list[Parameter]) -> None:
+        """The one parameter settable while running (`ros2 param set /sim lockstep_timeout 0.05`);
+        rclpy has already checked its range and refused the read-only ones."""
+        for param in parameters:
+            if param.name == "lockstep_timeout":
+                self.p.lockstep_timeout = param.value
+                if self.p.clock == "lockstep":
+                    self._timeout_timer.timer_period_ns = round(param.value * NS)
+                self.get_logger().info(f"lockstep_timeout now {param.value:g} s, from the next frame's wait")
 
     def _on_lockstep_timeout(self) -> None:
         if self._called_early(self._timeout_due):  # this frame's wait has not timed out: no count, no advance

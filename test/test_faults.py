@@ -164,9 +164,8 @@ def test_killed_controller_is_stopped_by_the_watchdog_and_resumes_when_restarted
 
 
 def set_lockstep_timeout(sim, seconds):
-    """Change the sim's lockstep wait mid-run (the node reads its parameter once, at start)."""
-    sim.p.lockstep_timeout = seconds
-    sim._timeout_timer.timer_period_ns = round(seconds * NS)
+    """Change the sim's lockstep wait mid-run, as `ros2 param set /sim lockstep_timeout` would."""
+    assert sim.set_parameters([Parameter("lockstep_timeout", value=seconds)])[0].successful
 
 
 def record_wheels(sim):

@@ -10,6 +10,7 @@ import math
 import numpy as np
 import pytest
 from rclpy.node import Node
+from rcl_interfaces.srv import SetParameters
 from rclpy.parameter import Parameter
 from std_msgs.msg import UInt8MultiArray
 
@@ -235,6 +236,29 @@ def test_lockstep_timeout_calls_before_their_moment_change_nothing(executor, spi
     until = bridge.sim_time() + 0.5
     assert spin(lambda: bridge.sim_time() >= until, timeout=20.0)
     assert sim.stats["lockstep_timeouts"] == 0
+
+
+def test_lockstep_timeout_is_settable_while_running_and_only_within_its_range(executor, spin, ros_context):
+    # `ros2 param set /sim lockstep_timeout 0.2`: the one run-time parameter. The other parameters stay
+    # read-only and an out-of-range value is refused; the sim plays on after both refusals.
+    sim, bridge = run_sim(executor, spin, ros_context, until=0.6, lockstep_timeout=10.0)
+    client = bridge.create_client(SetParameters, "/sim/set_parameters")   # the service `ros2 param set` calls
+    assert client.wait_for_service(timeout_sec=10.0)
+    future = client.call_async(SetParameters.Request(parameters=[Parameter("lockstep_timeout", value=0.2)
+                                                                  .to_parameter_msg()]))
+    assert spin(future.done, timeout=60.0)
+    assert future.result().results[0].successful
+    assert sim.p.lockstep_timeout == 0.2 and sim.get_parameter("lockstep_timeout").value == 0.2
+    assert sim._timeout_timer.timer_period_ns == 200_000_000
+    assert not sim.set_parameters([Parameter("lockstep_timeout", value=20.0)])[0].successful
+    assert not sim.set_parameters([Parameter("seed", value=8)])[0].successful
+    assert (sim.p.lockstep_timeout, sim.p.seed) == (0.2, 7)
+    assert not sim.describe_parameters(["lockstep_timeout"])[0].read_only
+    silent = len(bridge.frames) + 3
+    bridge.silent.add(silent)                        # a frame no one answers: it times out, play goes on
+    until = bridge.sim_time() + 0.5
+    assert spin(lambda: bridge.sim_time() >= until, timeout=60.0)
+    assert sim.stats["lockstep_timeouts"] == 1
 
 
 def test_opening_kickoff_frames_before_the_first_packet_are_start_waits_not_timeouts(executor, spin, ros_context):
