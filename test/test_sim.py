@@ -9,8 +9,8 @@ import math
 
 import numpy as np
 import pytest
-from rclpy.node import Node
 from rcl_interfaces.srv import SetParameters
+from rclpy.node import Node
 from rclpy.parameter import Parameter
 from std_msgs.msg import UInt8MultiArray
 
