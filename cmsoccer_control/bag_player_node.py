@@ -146,7 +146,7 @@ class BagPlayerNode(Node):
         now = time.monotonic_ns()
         while self._next is not None:
             topic, _, data, log_ns = self._next
-            due = self._wall0 + round((log_ns - self._log0) / self.p.rate)
+            due = self._wall0 + bag.playback_offset_ns(log_ns, self._log0, self.p.rate)
             if due > now:  # at most 0.2 s per wait: Ctrl-C is seen even in a long gap (see bag_recorder)
                 self._schedule(min(due - now, 200_000_000))
                 return

@@ -397,6 +397,14 @@ class BagWriter:
 
 
 # --- reading ---------------------------------------------------------------------------------
+def playback_offset_ns(log_ns: int, log0_ns: int, rate: float) -> int:
+    """When a message logged at `log_ns` is due in a replay at `rate` (2 = twice as fast), in ns
+    after the replay's first message (logged at `log0_ns`): (log_ns - log0_ns) / rate, rounded."""
+    if not rate > 0.0:
+        raise ValueError(f"rate must be > 0, got {rate!r}")
+    return round((log_ns - log0_ns) / rate)
+
+
 def read_bag(path, topics: Sequence[str] | None = None, start_ns: int | None = None,
              publish_time: bool = False) -> Iterator[tuple]:
     """(topic, type_name, serialized_bytes, log_time_ns) in log-time order, with publish_time_ns

@@ -307,7 +307,20 @@ def test_replay_publishes_byte_identical_messages_with_the_recorded_clock(record
     for t, v in expected.items():
         assert sink.got[t] == v, t
     assert player.clock_mode == "recorded"
-    assert 1.0 + SIM_SECONDS / 4.0 - 0.05 < wall < 1.0 + SIM_SECONDS / 4.0 + 2.5  # original timing, 4x
+    # Never early: the 1 s delay, then the recorded span at 4x (the schedule itself is
+    # test_playback_schedule's). How late it runs depends on the host, so it is not bounded here.
+    assert wall > 1.0 + SIM_SECONDS / 4.0 - 0.05
+
+
+def test_playback_schedule_keeps_the_recorded_spacing_scaled_by_rate():
+    log0 = 1_700_000_000_123_456_789
+    logs = [log0, log0 + 33_333_333, log0 + 66_666_667, log0 + 10 * NS]
+    assert [bag.playback_offset_ns(t, log0, 1.0) for t in logs] == [0, 33_333_333, 66_666_667, 10 * NS]
+    assert [bag.playback_offset_ns(t, log0, 4.0) for t in logs] == [0, 8_333_333, 16_666_667, 2_500_000_000]
+    assert bag.playback_offset_ns(log0 + NS, log0, 0.5) == 2 * NS
+    for bad in (0.0, -1.0, float("nan")):
+        with pytest.raises(ValueError, match="rate"):
+            bag.playback_offset_ns(log0, log0, bad)
 
 
 def test_replay_filter_generated_clock_and_loop(recorded, executor, spin, ros_context):
