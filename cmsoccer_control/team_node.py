@@ -62,6 +62,8 @@ PARAMS = [
           "not from the ball now (beyond the paper)"),
     Param("shoot_sections", False, "each attacker's shot takes the aim (any open goal section, or a post of a "
           "blocked goal) with the highest Pr_shoot / T_hat, not only the widest section's (beyond the paper)"),
+    Param("pressers_own_aim", False, "each presser pushes along its own shot's theta* (with shoot_sections, the "
+          "aim of highest Pr_shoot / T_hat for that robot), not the widest section's (beyond the paper)"),
     Param("target_tolerance", 0.001, "a trajectory target is sent as the fewest poses that linear interpolation "
           "reproduces within this, m and rad (0 = one pose per frame)", 0.0, 0.05),
 ] + dataclass_params(ProbabilityParams(), PROB_DOCS)
@@ -80,7 +82,8 @@ class TeamNode(Node):
             team=p.team, selector=p.selector, goalie_id=p.goalie_id, pass_lead=p.pass_lead, horizon=p.horizon,
             pressers=p.pressers, clear_radius=p.clear_radius, area_depth=p.area_depth,
             area_half_width=p.area_half_width, goalie_predict=p.goalie_predict,
-            shoot_at_meeting=p.shoot_at_meeting, shoot_sections=p.shoot_sections)
+            shoot_at_meeting=p.shoot_at_meeting, shoot_sections=p.shoot_sections,
+            pressers_own_aim=p.pressers_own_aim)
         self.ball = None           # (ns, x, y, vx, vy)
         self.prediction = None     # (ns, (N, 2) positions at t = (k+1) DT)
         self.opponents = np.zeros((0, 2))

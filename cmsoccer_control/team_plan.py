@@ -24,7 +24,9 @@ outside it; `goalie_predict` puts the goalie where the ball's path crosses
 its line; `shoot_at_meeting` aims and values each attacker's shot from where it
 will meet the ball (`meeting_points`) rather than from the ball now; `shoot_sections`
 lets each attacker's shot take whichever of the ball's aims (any open section, or a post
-of a blocked goal) has the highest Pr_shoot / T_hat.
+of a blocked goal) has the highest Pr_shoot / T_hat; `pressers_own_aim` has each presser push
+along its own shot's theta* (the aim the selection would give it as the shooter) instead of the
+widest section's.
 
 A target is either a stationary (x*, y*, theta*) tuple or an (N, 3) array
 f(k DT), k = 0..N-1 (a trajectory, as `motion.control_step` takes it).
@@ -66,6 +68,7 @@ class TeamParams:
     goalie_predict: bool = True
     shoot_at_meeting: bool = False
     shoot_sections: bool = False
+    pressers_own_aim: bool = False
 
     def __post_init__(self) -> None:
         if self.selector not in SELECTORS:
@@ -244,7 +247,15 @@ def plan_frame(poses: Mapping[int, Sequence[float]], path: np.ndarray, opponents
             targets[i] = roles.goalie_target(ball, params.team, path if params.goalie_predict else None)
     rest = sorted(i for i in poses if i not in assigned)
     slots = _slots(len(rest), ball, path, opponents, goal, params, clear, in_area)
+    own = _own_aims(cands) if params.pressers_own_aim and clear is None else {}
     for i, (role, target) in zip(rest, _assign(rest, poses, slots)):
         assigned[i] = role
+        if role == roles.PRESSER and i in own:
+            target = _with_heading(path, own[i])
         targets[i] = _area(target, params)
     return Plan(targets, assigned, cands, chosen)
+
+
+def _own_aims(cands: Sequence[Candidate]) -> dict:
+    """`pressers_own_aim`: attacker id -> theta* of its own shot candidate (where finite)."""
+    return {c.attacker: c.theta_star for c in cands if c.action == "shoot" and math.isfinite(c.theta_star)}

@@ -68,7 +68,8 @@ def test_node_defaults_are_the_pure_team_defaults():
     defaults = {p.name: p.default for p in team_node.PARAMS}
     tp = team_plan.TeamParams()
     for f in ("selector", "goalie_id", "pass_lead", "horizon", "pressers", "clear_radius", "area_depth",
-              "area_half_width", "goalie_predict", "shoot_at_meeting", "shoot_sections"):
+              "area_half_width", "goalie_predict", "shoot_at_meeting", "shoot_sections",
+              "pressers_own_aim"):
         assert defaults[f] == getattr(tp, f), f
 
 

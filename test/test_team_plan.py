@@ -168,3 +168,33 @@ def test_shoot_sections_aims_the_active_robot_at_the_near_post_of_a_blocked_goal
     assert chosen.action == "shoot" and chosen in moved
     assert near.targets[chosen.attacker][0, 2] == pytest.approx(chosen.theta_star)
     assert plain.targets[chosen.attacker][0, 2] == pytest.approx(aim.theta_star)
+
+
+def test_pressers_own_aim_has_each_presser_push_along_its_own_shot():
+    """The blocked goal of the test above: with shoot_sections alone the pressers push along the
+    ball's aim; with pressers_own_aim each pushes along its own shot candidate's theta*, and in
+    this scene that is another aim for at least one of them."""
+    path = still_path(0.9, 0.3)
+    wall = np.array([[1.3, y] for y in np.arange(-0.3, 0.31, 0.1)])
+    aim = shoot_direction(path[0], goal_attacked_by("yellow"), wall)
+    base = plan(path, team_plan.TeamParams(shoot_sections=True), opponents=wall)
+    own = plan(path, team_plan.TeamParams(shoot_sections=True, pressers_own_aim=True), opponents=wall)
+    assert own.roles == base.roles and own.chosen == base.chosen
+    pressers = [i for i, r in own.roles.items() if r == roles.PRESSER]
+    assert len(pressers) == team_plan.TeamParams().pressers
+    shot = {c.attacker: c.theta_star for c in own.candidates if c.action == "shoot"}
+    for i in pressers:
+        assert base.targets[i][0, 2] == pytest.approx(aim.theta_star)
+        assert own.targets[i][0, 2] == pytest.approx(shot[i])
+        assert own.targets[i][:, :2] == pytest.approx(base.targets[i][:, :2])   # the same path
+    assert any(shot[i] != pytest.approx(aim.theta_star) for i in pressers)
+
+
+def test_pressers_own_aim_keeps_the_clearing_direction_near_our_goal():
+    path = still_path(-1.0, 0.1)                      # within clear_radius of our goal
+    on = plan(path, team_plan.TeamParams(shoot_sections=True, pressers_own_aim=True))
+    off = plan(path, team_plan.TeamParams(shoot_sections=True))
+    pressers = [i for i, r in on.roles.items() if r == roles.PRESSER]
+    assert pressers
+    for i in pressers:
+        assert on.targets[i][0, 2] == pytest.approx(off.targets[i][0, 2])
