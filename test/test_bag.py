@@ -307,8 +307,8 @@ def test_replay_publishes_byte_identical_messages_with_the_recorded_clock(record
     for t, v in expected.items():
         assert sink.got[t] == v, t
     assert player.clock_mode == "recorded"
-    # Never early: the 1 s delay, then the recorded span at 4x (the schedule itself is
-    # test_playback_schedule's). How late it runs depends on the host, so it is not bounded here.
+    # Never early: the 1 s delay, then the recorded span at 4x. The schedule itself is tested
+    # exactly below; how late a replay runs depends on the host, so it is not bounded here.
     assert wall > 1.0 + SIM_SECONDS / 4.0 - 0.05
 
 

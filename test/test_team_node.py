@@ -1,6 +1,8 @@
 """team node in an in-process executor: n^2 candidates, targets for every robot."""
 from __future__ import annotations
 
+import dataclasses
+
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseArray
 from nav_msgs.msg import Odometry, Path
@@ -67,10 +69,25 @@ def test_node_defaults_are_the_pure_team_defaults():
     from cmsoccer_control import team_node, team_plan
     defaults = {p.name: p.default for p in team_node.PARAMS}
     tp = team_plan.TeamParams()
-    for f in ("selector", "goalie_id", "pass_lead", "horizon", "pressers", "clear_radius", "area_depth",
-              "area_half_width", "goalie_predict", "shoot_at_meeting", "shoot_sections",
-              "pressers_own_aim"):
-        assert defaults[f] == getattr(tp, f), f
+    for f in dataclasses.fields(tp):
+        assert defaults[f.name] == getattr(tp, f.name), f.name
+
+
+def test_every_team_parameter_reaches_the_pure_team_params(ros_context):
+    """Each TeamParams field set by its node parameter (none left at its default) arrives in the
+    TeamParams the node plays."""
+    from cmsoccer_control import team_plan
+    changed = dict(selector="always_shoot", goalie_id=1, pass_lead=0.07, horizon=1.5, pressers=2,
+                   clear_radius=0.4, area_depth=0.2, area_half_width=0.4, goalie_predict=False,
+                   shoot_at_meeting=True, shoot_sections=True, pressers_own_aim=True)
+    fields = {f.name for f in dataclasses.fields(team_plan.TeamParams)}
+    assert set(changed) == fields - {"team"}
+    team = TeamNode(context=ros_context, parameter_overrides=[
+        Parameter("use_sim_time", value=True), *(Parameter(k, value=v) for k, v in changed.items())])
+    try:
+        assert team.team_params == team_plan.TeamParams(**changed)
+    finally:
+        team.destroy_node()
 
 
 def test_a_misspelt_parameter_is_named_not_silently_ignored(ros_context, capfd):
