@@ -19,6 +19,9 @@ def still_path(x, y, n=61):
     return np.tile([x, y], (n, 1)).astype(float)
 
 
+WALL_BEFORE_GOAL = np.array([[1.3, y] for y in np.arange(-0.3, 0.31, 0.1)])  # opponents across the goal yellow attacks
+
+
 def plan(path, params=team_plan.TeamParams(), opponents=np.zeros((0, 2)), poses=POSES, sel=None):
     return team_plan.plan_frame(poses, path, opponents, W, ProbabilityParams(), params,
                                 sel or HysteresisSelector())
@@ -152,7 +155,7 @@ def test_shoot_sections_aims_the_active_robot_at_the_near_post_of_a_blocked_goal
     """The goal walled off, the ball off to one side: with shoot_sections an attacker's shot takes
     the near post, the aim it reaches the ball soonest for, and the active robot's f(t) carries it."""
     path = still_path(0.9, 0.3)
-    wall = np.array([[1.3, y] for y in np.arange(-0.3, 0.31, 0.1)])
+    wall = WALL_BEFORE_GOAL
     goal = goal_attacked_by("yellow")
     aim = shoot_direction(path[0], goal, wall)
     assert aim.blocked
@@ -175,7 +178,7 @@ def test_pressers_own_aim_has_each_presser_push_along_its_own_shot():
     ball's aim; with pressers_own_aim each pushes along its own shot candidate's theta*, and in
     this scene that is another aim for at least one of them."""
     path = still_path(0.9, 0.3)
-    wall = np.array([[1.3, y] for y in np.arange(-0.3, 0.31, 0.1)])
+    wall = WALL_BEFORE_GOAL
     aim = shoot_direction(path[0], goal_attacked_by("yellow"), wall)
     base = plan(path, team_plan.TeamParams(shoot_sections=True), opponents=wall)
     own = plan(path, team_plan.TeamParams(shoot_sections=True, pressers_own_aim=True), opponents=wall)
