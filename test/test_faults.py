@@ -139,6 +139,7 @@ def test_killed_controller_is_stopped_by_the_watchdog_and_resumes_when_restarted
 
     kill(executor, g, f"mc{victim}")
     t_kill = g["sim"].sim_ns
+    wheels = record_wheel_speeds(g["sim"], victim)
     run_until(spin, g, t_kill / NS + 1.0)
     t_last = bridge.latest[victim].stamp_ns      # the last command the bridge got from it (some were in flight)
     assert t_last <= t_kill
@@ -150,8 +151,11 @@ def test_killed_controller_is_stopped_by_the_watchdog_and_resumes_when_restarted
     # The others kept playing: each packet carries their own answer to that frame, and they drive.
     assert all(own_command(probe, p, i) for p in down for i in others)
     assert any(max(abs(p.commands[i].v_left), abs(p.commands[i].v_right)) > MOVING for p in down for i in others)
-    # The robot comes to rest (a stop from 1 m/s takes 0.33 s at the wheels' 3 m/s^2).
-    assert probe.at_rest_by(victim, stop.stamp_ns, stop.stamp_ns + NS // 2) is not None
+    # Its wheels come to rest (a stop from 1 m/s takes 0.33 s at the wheels' 3 m/s^2) and stay so. The
+    # wheels, not the body: a team-mate pressing the same ball may push the stopped robot (with the
+    # pressers' own aims on, one did, at 0.5 m/s, 0.12 m from it, in this very scene).
+    rest = [s for s, w in wheels if s >= stop.stamp_ns + NS // 2]
+    assert rest and all(max(abs(w[0]), abs(w[1])) < 0.01 for s, w in wheels if s >= rest[0]), wheels[-1]
 
     g[f"mc{victim}"] = restarted = controller(ros_context, victim)
     executor.add_node(restarted)
@@ -161,6 +165,18 @@ def test_killed_controller_is_stopped_by_the_watchdog_and_resumes_when_restarted
     assert back, "the restarted controller's commands never reached the radio"
     assert any(max(abs(p.commands[victim].v_left), abs(p.commands[victim].v_right)) > MOVING for p in back)
     assert all(own_command(probe, p, i) for p in probe.full(after_ns=back[0].stamp_ns) for i in range(5))
+
+
+def record_wheel_speeds(sim, robot):
+    """[(sim ns, (v_left, v_right))] of our robot's actual wheel speeds (the motor model's, not the
+    command) after every physics step from now on."""
+    taken, step, r = [], sim.world.step, sim.world.robots[("yellow", robot)]
+
+    def spy():
+        step()
+        taken.append((sim.sim_ns, tuple(r.wheels.tolist())))
+    sim.world.step = spy
+    return taken
 
 
 def set_lockstep_timeout(sim, seconds):
