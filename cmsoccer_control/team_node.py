@@ -60,9 +60,9 @@ PARAMS = [
     Param("goalie_predict", True, "the goalie goes where the predicted ball path crosses its line"),
     Param("shoot_at_meeting", False, "aim and value each attacker's shot from where it meets the moving ball, "
           "not from the ball now (beyond the paper)"),
-    Param("shoot_sections", False, "each attacker's shot takes the aim (any open goal section, or a post of a "
+    Param("shoot_sections", True, "each attacker's shot takes the aim (any open goal section, or a post of a "
           "blocked goal) with the highest Pr_shoot / T_hat, not only the widest section's (beyond the paper)"),
-    Param("pressers_own_aim", False, "each presser pushes along its own shot's theta* (with shoot_sections, the "
+    Param("pressers_own_aim", True, "each presser pushes along its own shot's theta* (with shoot_sections, the "
           "aim of highest Pr_shoot / T_hat for that robot), not the widest section's (beyond the paper)"),
     Param("target_tolerance", 0.001, "a trajectory target is sent as the fewest poses that linear interpolation "
           "reproduces within this, m and rad (0 = one pose per frame)", 0.0, 0.05),

@@ -67,8 +67,8 @@ class TeamParams:
     area_half_width: float = 0.45
     goalie_predict: bool = True
     shoot_at_meeting: bool = False
-    shoot_sections: bool = False
-    pressers_own_aim: bool = False
+    shoot_sections: bool = True
+    pressers_own_aim: bool = True
 
     def __post_init__(self) -> None:
         if self.selector not in SELECTORS:

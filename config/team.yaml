@@ -32,9 +32,9 @@
     # aim and value each attacker's shot from where it meets the moving ball, not from the ball now (beyond the paper)
     shoot_at_meeting: false
     # each attacker's shot takes the aim (any open goal section, or a post of a blocked goal) with the highest Pr_shoot / T_hat, not only the widest section's (beyond the paper)
-    shoot_sections: false
+    shoot_sections: true
     # each presser pushes along its own shot's theta* (with shoot_sections, the aim of highest Pr_shoot / T_hat for that robot), not the widest section's (beyond the paper)
-    pressers_own_aim: false
+    pressers_own_aim: true
     # a trajectory target is sent as the fewest poses that linear interpolation reproduces within this, m and rad (0 = one pose per frame) [0.0, 0.05]
     target_tolerance: 0.001
     # Pr_shoot with a wide-open goal close by [0.0, 1.0]

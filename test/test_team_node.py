@@ -79,9 +79,11 @@ def test_every_team_parameter_reaches_the_pure_team_params(ros_context):
     from cmsoccer_control import team_plan
     changed = dict(selector="always_shoot", goalie_id=1, pass_lead=0.07, horizon=1.5, pressers=2,
                    clear_radius=0.4, area_depth=0.2, area_half_width=0.4, goalie_predict=False,
-                   shoot_at_meeting=True, shoot_sections=True, pressers_own_aim=True)
+                   shoot_at_meeting=True, shoot_sections=False, pressers_own_aim=False)
     fields = {f.name for f in dataclasses.fields(team_plan.TeamParams)}
     assert set(changed) == fields - {"team"}
+    defaults = team_plan.TeamParams()
+    assert all(v != getattr(defaults, k) for k, v in changed.items())
     team = TeamNode(context=ros_context, parameter_overrides=[
         Parameter("use_sim_time", value=True), *(Parameter(k, value=v) for k, v in changed.items())])
     try:

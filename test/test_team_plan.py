@@ -159,8 +159,8 @@ def test_shoot_sections_aims_the_active_robot_at_the_near_post_of_a_blocked_goal
     goal = goal_attacked_by("yellow")
     aim = shoot_direction(path[0], goal, wall)
     assert aim.blocked
-    plain = plan(path, opponents=wall)
-    near = plan(path, team_plan.TeamParams(shoot_sections=True), opponents=wall)
+    plain = plan(path, team_plan.TeamParams(shoot_sections=False, pressers_own_aim=False), opponents=wall)
+    near = plan(path, team_plan.TeamParams(shoot_sections=True, pressers_own_aim=False), opponents=wall)
     aims = [th for th, _ in shot_aims(path[0], goal, aim)]
     shots, plain_shots = ([c for c in p.candidates if c.action == "shoot"] for p in (near, plain))
     assert all(c.theta_star == aim.theta_star for c in plain_shots)
@@ -180,7 +180,7 @@ def test_pressers_own_aim_has_each_presser_push_along_its_own_shot():
     path = still_path(0.9, 0.3)
     wall = WALL_BEFORE_GOAL
     aim = shoot_direction(path[0], goal_attacked_by("yellow"), wall)
-    base = plan(path, team_plan.TeamParams(shoot_sections=True), opponents=wall)
+    base = plan(path, team_plan.TeamParams(shoot_sections=True, pressers_own_aim=False), opponents=wall)
     own = plan(path, team_plan.TeamParams(shoot_sections=True, pressers_own_aim=True), opponents=wall)
     assert own.roles == base.roles and own.chosen == base.chosen
     pressers = [i for i, r in own.roles.items() if r == roles.PRESSER]
@@ -196,7 +196,7 @@ def test_pressers_own_aim_has_each_presser_push_along_its_own_shot():
 def test_pressers_own_aim_keeps_the_clearing_direction_near_our_goal():
     path = still_path(-1.0, 0.1)                      # within clear_radius of our goal
     on = plan(path, team_plan.TeamParams(shoot_sections=True, pressers_own_aim=True))
-    off = plan(path, team_plan.TeamParams(shoot_sections=True))
+    off = plan(path, team_plan.TeamParams(shoot_sections=True, pressers_own_aim=False))
     pressers = [i for i, r in on.roles.items() if r == roles.PRESSER]
     assert pressers
     for i in pressers:
