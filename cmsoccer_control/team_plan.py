@@ -26,7 +26,9 @@ will meet the ball (`meeting_points`) rather than from the ball now; `shoot_sect
 lets each attacker's shot take whichever of the ball's aims (any open section, or a post
 of a blocked goal) has the highest Pr_shoot / T_hat; `pressers_own_aim` has each presser push
 along its own shot's theta* (the aim the selection would give it as the shooter) instead of the
-widest section's.
+widest section's. Both go beyond the paper and are on by default (since 25 Dec, after a quick-match
+run fixed in advance, docs/team_play.md); with both off, every shot and push aims at the widest section's
+bisector (the paper's Fig. 6).
 
 A target is either a stationary (x*, y*, theta*) tuple or an (N, 3) array
 f(k DT), k = 0..N-1 (a trajectory, as `motion.control_step` takes it).
