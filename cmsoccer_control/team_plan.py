@@ -26,8 +26,8 @@ will meet the ball (`meeting_points`) rather than from the ball now; `shoot_sect
 lets each attacker's shot take whichever of the ball's aims (any open section, or a post
 of a blocked goal) has the highest Pr_shoot / T_hat; `pressers_own_aim` has each presser push
 along its own shot's theta* (the aim the selection would give it as the shooter) instead of the
-widest section's. Both go beyond the paper and are on by default (since 25 Dec, after a quick-match
-run fixed in advance, docs/team_play.md); with both off, every shot and push aims at the widest section's
+widest section's. Both go beyond the paper and are on by default (since 25 Dec, after the pressers run,
+fixed in advance, in docs/team_play.md); with both off, every shot and push aims at the widest section's
 bisector (the paper's Fig. 6).
 
 A target is either a stationary (x*, y*, theta*) tuple or an (N, 3) array

@@ -154,8 +154,8 @@ def test_killed_controller_is_stopped_by_the_watchdog_and_resumes_when_restarted
     # Its wheels come to rest (a stop from 1 m/s takes 0.33 s at the wheels' 3 m/s^2) and stay so. The
     # wheels, not the body: a team-mate pressing the same ball may push the stopped robot (with the
     # pressers' own aims on, one did, at 0.5 m/s, 0.12 m from it, in this very scene).
-    rest = [s for s, w in wheels if s >= stop.stamp_ns + NS // 2]
-    assert rest and all(max(abs(w[0]), abs(w[1])) < 0.01 for s, w in wheels if s >= rest[0]), wheels[-1]
+    rest = [w for s, w in wheels if s >= stop.stamp_ns + NS // 2]
+    assert rest and all(max(abs(w[0]), abs(w[1])) < 0.01 for w in rest), rest[0]
 
     g[f"mc{victim}"] = restarted = controller(ros_context, victim)
     executor.add_node(restarted)
@@ -169,7 +169,8 @@ def test_killed_controller_is_stopped_by_the_watchdog_and_resumes_when_restarted
 
 def record_wheel_speeds(sim, robot):
     """[(sim ns, (v_left, v_right))] of our robot's actual wheel speeds (the motor model's, not the
-    command) after every physics step from now on."""
+    command) after every physics step from now on; each stamp is its step's start (sim_ns moves on
+    after world.step returns), 1/240 s early, which the checks' half second does not notice."""
     taken, step, r = [], sim.world.step, sim.world.robots[("yellow", robot)]
 
     def spy():

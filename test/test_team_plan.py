@@ -33,8 +33,9 @@ def test_shoot_at_meeting_values_each_shot_where_the_ball_is_met():
     path = np.array([(0.0 + 0.6 * k / 30, 0.2 * k / 30) for k in range(61)])
     opps = np.array([[0.9, 0.1]])
     goal = goal_attacked_by("yellow")
-    plain = plan(path, opponents=opps)
-    meet = plan(path, team_plan.TeamParams(shoot_at_meeting=True), opponents=opps)
+    widest = dict(shoot_sections=False, pressers_own_aim=False)      # every shot at the widest section
+    plain = plan(path, team_plan.TeamParams(**widest), opponents=opps)
+    meet = plan(path, team_plan.TeamParams(shoot_at_meeting=True, **widest), opponents=opps)
     attackers = {i: q for i, q in POSES.items() if i != 0}
     points = team_plan.meeting_points(attackers, path, goal, opps, W, ProbabilityParams(), 2.0)
     # the expected points, by hand: intercept with the ball's shot, then with the shot from there
