@@ -19,6 +19,7 @@ def still_path(x, y, n=61):
     return np.tile([x, y], (n, 1)).astype(float)
 
 
+WIDEST_AIMS = dict(shoot_sections=False, pressers_own_aim=False)   # every shot and push at the widest section
 WALL_BEFORE_GOAL = np.array([[1.3, y] for y in np.arange(-0.3, 0.31, 0.1)])  # opponents across the goal yellow attacks
 
 
@@ -33,9 +34,8 @@ def test_shoot_at_meeting_values_each_shot_where_the_ball_is_met():
     path = np.array([(0.0 + 0.6 * k / 30, 0.2 * k / 30) for k in range(61)])
     opps = np.array([[0.9, 0.1]])
     goal = goal_attacked_by("yellow")
-    widest = dict(shoot_sections=False, pressers_own_aim=False)      # every shot at the widest section
-    plain = plan(path, team_plan.TeamParams(**widest), opponents=opps)
-    meet = plan(path, team_plan.TeamParams(shoot_at_meeting=True, **widest), opponents=opps)
+    plain = plan(path, team_plan.TeamParams(**WIDEST_AIMS), opponents=opps)
+    meet = plan(path, team_plan.TeamParams(shoot_at_meeting=True, **WIDEST_AIMS), opponents=opps)
     attackers = {i: q for i, q in POSES.items() if i != 0}
     points = team_plan.meeting_points(attackers, path, goal, opps, W, ProbabilityParams(), 2.0)
     # the expected points, by hand: intercept with the ball's shot, then with the shot from there
@@ -160,7 +160,7 @@ def test_shoot_sections_aims_the_active_robot_at_the_near_post_of_a_blocked_goal
     goal = goal_attacked_by("yellow")
     aim = shoot_direction(path[0], goal, wall)
     assert aim.blocked
-    plain = plan(path, team_plan.TeamParams(shoot_sections=False, pressers_own_aim=False), opponents=wall)
+    plain = plan(path, team_plan.TeamParams(**WIDEST_AIMS), opponents=wall)
     near = plan(path, team_plan.TeamParams(shoot_sections=True, pressers_own_aim=False), opponents=wall)
     aims = [th for th, _ in shot_aims(path[0], goal, aim)]
     shots, plain_shots = ([c for c in p.candidates if c.action == "shoot"] for p in (near, plain))
