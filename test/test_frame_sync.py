@@ -1,0 +1,38 @@
+"""FrameGate: a camera frame held until its other inputs are here, or for at most `wait` of wall time."""
+from __future__ import annotations
+
+from cmsoccer_control.frame_sync import FrameGate
+
+
+def test_a_frame_is_held_until_its_inputs_are_here():
+    g = FrameGate(wait=0.25)
+    have = set()
+    assert g.hold(10, "frame 10", wall=0.0) == []
+    assert g.poll(lambda ns: ns in have, wall=0.1) is None
+    have.add(10)
+    assert g.poll(lambda ns: ns in have, wall=0.2) == (10, "frame 10")
+    assert g.poll(lambda ns: True, wall=0.3) is None            # released once
+    assert (g.timeouts, g.superseded) == (0, 0)
+
+
+def test_after_wait_the_frame_goes_on_without_its_inputs_and_is_counted():
+    g = FrameGate(wait=0.25)
+    g.hold(10, "f", wall=1.0)
+    assert g.poll(lambda ns: False, wall=1.24) is None
+    assert g.poll(lambda ns: False, wall=1.25) == (10, "f")
+    assert g.timeouts == 1
+
+
+def test_a_newer_frame_releases_the_held_one_first():
+    g = FrameGate(wait=0.25)
+    g.hold(10, "old", wall=0.0)
+    assert g.hold(20, "new", wall=0.01) == [(10, "old")]
+    assert g.superseded == 1
+    assert g.poll(lambda ns: ns == 20, wall=0.02) == (20, "new")
+
+
+def test_wait_zero_never_holds():
+    g = FrameGate(wait=0.0)
+    g.hold(10, "f", wall=0.0)
+    assert g.poll(lambda ns: False, wall=0.0) == (10, "f")
+    assert g.timeouts == 0
