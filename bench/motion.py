@@ -212,6 +212,8 @@ class BenchNode(Node):
             self.create_subscription(t.type, t.name, self._on_ball_state, t.qos)
 
     def _on_prediction(self, msg):
+        if not msg.poses:  # the filter has no estimate for this frame: keep the last trajectory
+            return
         self.prediction = msg
         if self.on_prediction_hook:
             self.on_prediction_hook(msg)

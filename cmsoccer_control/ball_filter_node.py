@@ -3,10 +3,13 @@
 Every camera frame arrives as /vision/<team> (always published); a frame
 without a /vision/ball message is a missed detection and the filter coasts.
 Both outputs carry the camera frame's stamp; prediction poses carry their
-future stamps. The robots of both /vision/<team> topics tell the filter when
-a robot may have pushed the ball: the newest frame of each team that has
-arrived, which for a frame with a ball is the frame before (the ball is
-taken first).
+future stamps. A frame the filter has no estimate for (no track yet, or
+lost) gets an empty /ball/prediction with its stamp, so that every frame is
+answered: the team node waits for that answer in lockstep. The robots of both
+/vision/<team> topics tell the filter when a robot may have pushed the ball:
+those of the newest frame before the one being filtered (the ball is taken
+first, before its frame's robots arrive; and whichever of a frame's messages
+comes first, the filter uses the same robots, so lockstep runs repeat).
 """
 from __future__ import annotations
 
@@ -57,7 +60,8 @@ class BallFilterNode(Node):
         self.last_ns = -1
         self.status = None
         self.team = p.team
-        self.robots = {team: np.zeros((0, 2)) for team in TEAMS}   # newest centres seen, per team
+        # per team, the robot centres of the newest two frames seen: [(stamp ns, (N, 2))], oldest first
+        self.robots = {team: [] for team in TEAMS}
         self.pub_state = self.create_publisher(topics.BALL_STATE.type, topics.BALL_STATE.name, topics.BALL_STATE.qos)
         self.pub_pred = self.create_publisher(topics.BALL_PREDICTION.type, topics.BALL_PREDICTION.name,
                                               topics.BALL_PREDICTION.qos)
@@ -72,7 +76,14 @@ class BallFilterNode(Node):
         self.create_subscription(theirs.type, theirs.name, lambda m: self._robots(other, m), theirs.qos)
 
     def _robots(self, team: str, msg) -> None:
-        self.robots[team] = convert.positions(msg.poses)
+        self.robots[team] = (self.robots[team] + [(convert.ns_from_stamp(msg.header.stamp),
+                                                   convert.positions(msg.poses))])[-2:]
+
+    def robots_before(self, ns: int) -> np.ndarray:
+        """Both teams' robot centres of the newest frame before `ns` (none seen: no rows)."""
+        parts = [next((pts for t, pts in reversed(frames) if t < ns), np.zeros((0, 2)))
+                 for frames in self.robots.values()]
+        return np.vstack(parts)
 
     def on_ball(self, msg) -> None:
         self._step(convert.ns_from_stamp(msg.header.stamp), (msg.point.x, msg.point.y))
@@ -93,7 +104,7 @@ class BallFilterNode(Node):
                                       f"{self.last_ns / NS:.3f} s: skipped", throttle_duration_sec=2.0)
             return
         self.last_ns = ns
-        est = self.filter.update(ns / NS, z, np.vstack(list(self.robots.values())))
+        est = self.filter.update(ns / NS, z, self.robots_before(ns))
         if est.status != self.status:
             # Tracking, coasting, gating, pushes and kick resets alternate all the time: debug
             # level. Losing and starting a track are worth a line at info.
@@ -101,6 +112,7 @@ class BallFilterNode(Node):
             log(f"ball track: {est.status}")
             self.status = est.status
         if not est.valid or est.status == "lost":
+            self.pub_pred.publish(convert.path_from_poses(ns, []))  # answered: no estimate
             return
         odom = convert.odometry_from_ball(ns, BallState(est.x, est.y, est.vx, est.vy))
         P = est.P

@@ -65,7 +65,7 @@ VISION_BALL = Topic("/vision/ball", PointStamped, STATE_QOS, "vision", "only whe
 BALL_STATE = Topic("/ball/state", Odometry, STATE_QOS, "ball filter",
                    "twist = velocity in the field frame, covariances filled")
 BALL_PREDICTION = Topic("/ball/prediction", Path, STATE_QOS, "ball filter",
-                        "future positions, each with its future stamp")
+                        "future positions, each with its future stamp; empty: no estimate for this frame")
 TEAM_DECISION = Topic("/team/decision", DiagnosticArray, STATE_QOS, "team",
                       "every candidate with Pr_pass, Pr_shoot, T_hat, value; the one selected")
 

@@ -99,9 +99,33 @@ def test_an_opponent_beside_the_ball_lets_its_push_through_at_once(executor, spi
     ball = [(0.0, 0.1)] * 20 + [(0.02 + 0.04 * k, 0.1) for k in range(6)]
     for k, xy in enumerate(ball):
         blue.publish(convert.pose_array(k * NS // 30, [Pose2D(-0.081, 0.1, 0.0)]))
-        assert spin(lambda: node.robots["blue"].shape == (1, 2), timeout=10)
+        assert spin(lambda: node.robots["blue"] and node.robots["blue"][-1][0] == k * NS // 30, timeout=10)
         feed.frame(k, xy)
         assert spin(lambda: feed.states and convert.ns_from_stamp(feed.states[-1].header.stamp) == k * NS // 30,
                     timeout=10), k
     xs = [s.pose.pose.position.x for s in feed.states[20:]]
     assert max(abs(x - xy[0]) for x, xy in zip(xs, ball[20:])) < 0.01
+
+
+def test_every_frame_is_answered_and_the_robots_are_the_frame_befores(executor, spin, ros_context):
+    """A frame without an estimate gets an empty /ball/prediction with its stamp (the team waits for the
+    answer in lockstep). The filter uses the robots of the frame before the one it filters, also when
+    that frame's own robots arrived first: the same result whichever order the messages come in."""
+    node, feed = BallFilterNode(context=ros_context), Feeder(ros_context)
+    t = topics.vision_team("blue")
+    blue = feed.create_publisher(PoseArray, t.name, t.qos)
+    executor.add_node(node)
+    executor.add_node(feed)
+    assert spin(lambda: feed.count_subscribers(topics.VISION_BALL.name) >= 1 and
+                feed.count_subscribers(t.name) >= 1)
+    feed.frame(0, None)                                   # no ball yet: no track, no state
+    assert spin(lambda: feed.preds, timeout=10)
+    assert feed.preds[-1].poses == [] and convert.ns_from_stamp(feed.preds[-1].header.stamp) == 0
+    assert not feed.states
+    for k in (1, 2):
+        blue.publish(convert.pose_array(k * NS // 30, [Pose2D(0.5 * k, 0.0, 0.0)]))
+        assert spin(lambda: node.robots["blue"] and node.robots["blue"][-1][0] == k * NS // 30, timeout=10)
+        assert node.robots_before(k * NS // 30).tolist() == ([] if k == 1 else [[0.5, 0.0]])
+        feed.frame(k, (0.0, 0.1))
+        assert spin(lambda: len(feed.preds) == k + 1, timeout=10)
+    assert all(len(p.poses) > 1 for p in feed.preds[1:]) and len(feed.states) == 2
