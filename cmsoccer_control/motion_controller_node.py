@@ -6,13 +6,24 @@ Subscribes /vision/<team> (its own pose and teammates), /vision/<opponent>
 (obstacles) and its own `target` (nav_msgs/Path: one pose = stationary, several
 = f(t)); publishes `cmd_vel` stamped with the camera frame it answers. The
 control law is cmsoccer_control.motion.control_step.
+
+With `sync_wait` > 0 (./launch.sh --clock lockstep) a frame k is acted on
+only once the opponents' frame k and the team's target for frame k-1 are
+here (or after sync_wait of wall time, counted): between processes they can
+arrive before or after the tick, and acting on whichever came first made a
+seeded lockstep match differ from run to run. A robot unseen in frame k-1 got
+no target for it, so then only the opponents are waited for.
 """
 from __future__ import annotations
 
+import time
+
 import numpy as np
 from geometry_msgs.msg import TwistStamped
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 
+from cmsoccer_control.frame_sync import FrameGate
 from cmsoccer_control.motion import (ControlParams, control_step, obstacle_input, obstacle_velocities,
                                      twist_from_wheels)
 from cmsoccer_control.weights import load_weights
@@ -56,6 +67,9 @@ PARAMS = [
     Param("ahead_penalty", 0.0, "with velocity_obstacles: each moving robot a way passes close in front of "
           "counts as this much more turn, rad (0 = the smaller turn, whichever side)", 0.0, 6.3),
     Param("horizon", 3.0, "horizon of the t* search, s", 0.1, 10.0),
+    Param("sync_wait", 0.0, "wall s a camera frame waits for the opponents' frame and the team's target of "
+          "the frame before (0 = act at once on what has arrived; ./launch.sh --clock lockstep: 0.25, so that "
+          "a seeded match repeats)", 0.0, 5.0),
 ]
 DESCRIPTION = "CMUnited-98 motion control for one robot: target (x*, y*, theta*) or f(t) -> cmd_vel"
 
@@ -84,6 +98,9 @@ class MotionControllerNode(Node):
         self.last_output = None
         self.rejections = OncePerKind(self.get_logger())
         self.frame_rx_ns = None    # clock time the newest /vision frame arrived
+        self.target_ns = None      # header stamp of the newest target (the team's frame)
+        self.prev_frame = None     # (stamp ns, seen itself) of the frame acted on last
+        self.gate = FrameGate(p.sync_wait)
         self.pub = self.create_publisher(TwistStamped, "cmd_vel", topics.STATE_QOS)
         self._cmd = TwistStamped(header=convert.header(0, "base_link"))
         self.create_subscription(topics.robot_target(p.team, p.robot_id).type, "target", self.on_target,
@@ -91,6 +108,8 @@ class MotionControllerNode(Node):
         ours, theirs = topics.vision_team(p.team), topics.vision_team(other_team(p.team))
         self.create_subscription(theirs.type, theirs.name, self.on_opponents, theirs.qos)
         self.create_subscription(ours.type, ours.name, self.on_frame, ours.qos)
+        if p.sync_wait > 0:
+            self.create_timer(0.005, self._release, clock=Clock(clock_type=ClockType.STEADY_TIME))
         if p.vision_timeout > 0:  # frames stop coming (tracker dead): stop without waiting for one
             self.create_timer(min(0.05, p.vision_timeout / 2), self.on_watchdog)
         self.get_logger().info(f"robot {p.team} {p.robot_id}: w_d={weights.w_d:g} w_alpha={weights.w_alpha:g} "
@@ -104,6 +123,8 @@ class MotionControllerNode(Node):
         except ValueError as e:
             self.target = e
         self.target_rx_ns = self.get_clock().now().nanoseconds
+        self.target_ns = convert.ns_from_stamp(msg.header.stamp)
+        self._release()
 
     @staticmethod
     def _track(prev, ns: int, pts: np.ndarray):
@@ -114,6 +135,26 @@ class MotionControllerNode(Node):
     def on_opponents(self, msg) -> None:
         self.opponents = self._track(self.opponents, convert.ns_from_stamp(msg.header.stamp),
                                      convert.positions(msg.poses))
+        self._release()
+
+    def _inputs_here(self, ns: int) -> bool:
+        """sync_wait: the opponents' frame `ns` and (if this robot was seen in the frame before,
+        so that the team planned for it) the team's target for that frame have arrived."""
+        if self.opponents[0] is None or self.opponents[0] < ns:
+            return False
+        prev = self.prev_frame
+        return prev is None or not prev[1] or (self.target_ns is not None and self.target_ns >= prev[0])
+
+    def _release(self) -> None:
+        timeouts = self.gate.timeouts
+        out = self.gate.poll(self._inputs_here, time.monotonic())
+        if out is None:
+            return
+        if self.gate.timeouts > timeouts:
+            self.get_logger().warning(
+                f"frame {out[0] / NS:.3f} s: acting without the opponents' frame or the team's target after "
+                f"sync_wait {self.p.sync_wait:g} s ({self.gate.timeouts} so far)", throttle_duration_sec=5.0)
+        self._act(out[1])
 
     def on_watchdog(self) -> None:
         """No /vision frame for vision_timeout: publish one stop (stamped with the clock)."""
@@ -123,10 +164,17 @@ class MotionControllerNode(Node):
             self._stop(now, "no /vision frames")
 
     def on_frame(self, msg) -> None:
-        """One camera frame: compute and publish this robot's command, stamped with the frame."""
-        ns = convert.ns_from_stamp(msg.header.stamp)
+        """One camera frame: act on it now, or once its other inputs are here (sync_wait)."""
         self.frame_rx_ns = self.get_clock().now().nanoseconds
+        for _, old in self.gate.hold(convert.ns_from_stamp(msg.header.stamp), msg, time.monotonic()):
+            self._act(old)
+        self._release()
+
+    def _act(self, msg) -> None:
+        """Compute and publish this robot's command, stamped with the frame."""
+        ns = convert.ns_from_stamp(msg.header.stamp)
         poses, rid = msg.poses, self.p.robot_id
+        self.prev_frame = (ns, len(poses) > rid and convert.pose2d(poses[rid]).valid)
         if len(poses) <= rid:
             self._stop(ns, f"/vision/{self.p.team} has {len(poses)} poses, no robot {rid}")
             return

@@ -5,15 +5,26 @@ Inputs: /vision/<team> (the frame tick and our poses), /vision/<opponent>,
 (each attacker shoots, or passes to another who then shoots) with T_hat from
 the motion controller's own functions, selects (with hysteresis against
 flapping), and publishes every robot's target and /team/decision.
+
+With `sync_wait` > 0 (./launch.sh --clock lockstep) frame k is planned only
+once the opponents' frame k and the ball filter's answer to it are here
+(/ball/prediction stamped k, empty when the filter has no estimate, and then
+/ball/state k), or after sync_wait of wall time, counted. Planning on
+whatever had arrived made a seeded lockstep match differ from run to run:
+without a ball in the image the filter answers on the same tick as the team.
 """
 from __future__ import annotations
+
+import time
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
 from nav_msgs.msg import Path
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 
 from cmsoccer_control import team_plan
+from cmsoccer_control.frame_sync import FrameGate
 from cmsoccer_control.team_play import HysteresisSelector, ProbabilityParams, action_values
 from cmsoccer_control.weights import load_weights
 from cmsoccer_msgs_py import convert, topics
@@ -66,6 +77,9 @@ PARAMS = [
           "aim of highest Pr_shoot / T_hat for that robot), not the widest section's (beyond the paper)"),
     Param("target_tolerance", 0.001, "a trajectory target is sent as the fewest poses that linear interpolation "
           "reproduces within this, m and rad (0 = one pose per frame)", 0.0, 0.05),
+    Param("sync_wait", 0.0, "wall s a camera frame waits for the opponents' frame and the ball filter's answer "
+          "to it (0 = plan at once on what has arrived; ./launch.sh --clock lockstep: 0.25, so that a seeded "
+          "match repeats)", 0.0, 5.0),
 ] + dataclass_params(ProbabilityParams(), PROB_DOCS)
 DESCRIPTION = "decision-theoretic action selection (Value = Pr / T_hat) and role targets for five robots"
 
@@ -87,6 +101,9 @@ class TeamNode(Node):
         self.ball = None           # (ns, x, y, vx, vy)
         self.prediction = None     # (ns, (N, 2) positions at t = (k+1) DT)
         self.opponents = np.zeros((0, 2))
+        self.opponents_ns = None   # stamp of the newest opponents' frame
+        self.answered = None       # (stamp, empty?) of the newest /ball/prediction: the ball filter's answer
+        self.gate = FrameGate(p.sync_wait)
         self.first_ns = None
         self.decisions = 0
         self.pub_target = {i: self.create_publisher(Path, topics.robot_target(self.team, i).name, topics.STATE_QOS)
@@ -99,6 +116,8 @@ class TeamNode(Node):
         theirs, ours = topics.vision_team(self.opp), topics.vision_team(self.team)
         self.create_subscription(theirs.type, theirs.name, self.on_opponents, theirs.qos)
         self.create_subscription(ours.type, ours.name, self.on_frame, ours.qos)
+        if p.sync_wait > 0:
+            self.create_timer(0.005, self._release, clock=Clock(clock_type=ClockType.STEADY_TIME))
 
     # --- inputs ---------------------------------------------------------------------------------
     def on_ball(self, msg) -> None:
@@ -108,14 +127,38 @@ class TeamNode(Node):
             self.get_logger().error(f"/ball/state rejected: {e}", throttle_duration_sec=2.0)
             return
         self.ball = (convert.ns_from_stamp(msg.header.stamp), b.x, b.y, b.vx, b.vy)
+        self._release()
 
     def on_prediction(self, msg) -> None:
+        ns = convert.ns_from_stamp(msg.header.stamp)
         pts = np.array([(p.pose.position.x, p.pose.position.y) for p in msg.poses], dtype=float).reshape(-1, 2)
         if len(pts) and np.all(np.isfinite(pts)):
-            self.prediction = (convert.ns_from_stamp(msg.header.stamp), pts)
+            self.prediction = (ns, pts)
+        self.answered = (ns, len(pts) == 0)
+        self._release()
 
     def on_opponents(self, msg) -> None:
         self.opponents = convert.positions(msg.poses)
+        self.opponents_ns = convert.ns_from_stamp(msg.header.stamp)
+        self._release()
+
+    def _inputs_here(self, ns: int) -> bool:
+        """sync_wait: the opponents' frame `ns` and the ball filter's answer to it (its prediction,
+        and for a non-empty one the state) have arrived."""
+        if self.opponents_ns is None or self.opponents_ns < ns or self.answered is None or self.answered[0] < ns:
+            return False
+        return self.answered[1] or (self.ball is not None and self.ball[0] >= ns)
+
+    def _release(self) -> None:
+        timeouts = self.gate.timeouts
+        out = self.gate.poll(self._inputs_here, time.monotonic())
+        if out is None:
+            return
+        if self.gate.timeouts > timeouts:
+            self.get_logger().warning(
+                f"frame {out[0] / NS:.3f} s: planning without the opponents' frame or the ball filter's answer "
+                f"after sync_wait {self.p.sync_wait:g} s ({self.gate.timeouts} so far)", throttle_duration_sec=5.0)
+        self._plan(out[1])
 
     # --- one frame ------------------------------------------------------------------------------
     def ball_path(self, ns: int) -> np.ndarray | None:
@@ -132,6 +175,12 @@ class TeamNode(Node):
         return pts[: K + 1]
 
     def on_frame(self, msg) -> None:
+        """One camera frame: plan it now, or once its other inputs are here (sync_wait)."""
+        for _, old in self.gate.hold(convert.ns_from_stamp(msg.header.stamp), msg, time.monotonic()):
+            self._plan(old)
+        self._release()
+
+    def _plan(self, msg) -> None:
         ns = convert.ns_from_stamp(msg.header.stamp)
         self.first_ns = ns if self.first_ns is None else self.first_ns
         poses = {i: q.as_tuple() for i, q in enumerate(convert.poses_from_array(msg)) if q.valid}

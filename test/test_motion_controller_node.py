@@ -158,3 +158,50 @@ def test_params_file_loads_for_a_namespaced_controller():
         node.destroy_node()
     finally:
         rclpy.try_shutdown(context=ctx)
+
+
+def _held(node, ns) -> bool:
+    return node.gate.held is not None and node.gate.held[0] == ns
+
+
+def test_sync_wait_holds_a_frame_for_the_opponents_and_the_teams_previous_target(executor, spin, ros_context):
+    """Lockstep (sync_wait > 0): frame k is answered only with the opponents' frame k and, once the robot
+    was seen in frame k-1, the team's target for k-1, whichever order they arrive in. sync_wait is far
+    longer than the test, so nothing here is released by the wall clock."""
+    node, world = start(executor, spin, ros_context, sync_wait=5.0)
+    world.target.publish(convert.path_from_poses(0, [(0.5, 0.0, 0.0)]))
+    assert spin(lambda: node.target_msg is not None)
+    poses = [Pose2D(-1.0 + 0.1 * i, 0.5, 0.0) for i in range(5)]
+    poses[2] = Pose2D(0.0, 0.0, 0.0)
+    ns1 = NS // 30
+    world.ours.publish(convert.pose_array(ns1, poses))            # the tick before the opponents' frame
+    assert spin(lambda: _held(node, ns1))
+    assert not world.cmds
+    world.theirs.publish(convert.pose_array(ns1, [Pose2D(1.0, -0.5, 0.0)]))
+    assert spin(lambda: world.cmds and convert.ns_from_stamp(world.cmds[-1].header.stamp) == ns1)
+    assert world.cmds[-1].twist.linear.x > 0.0                    # first frame: no earlier target to wait for
+    ns2 = world.frame(2)                                           # opponents and tick, but no target for frame 1
+    assert spin(lambda: _held(node, ns2) and node.opponents[0] == ns2)
+    assert len(world.cmds) == 1
+    world.target.publish(convert.path_from_poses(ns1, [(0.0, 0.5, 0.0)]))  # frame 1's target: turn left
+    assert spin(lambda: len(world.cmds) == 2)
+    cmd = world.cmds[-1]
+    assert convert.ns_from_stamp(cmd.header.stamp) == ns2 and cmd.twist.angular.z > 0.0  # acted on the new target
+    assert node.gate.timeouts == 0
+
+
+def test_sync_wait_does_not_wait_for_a_target_the_team_could_not_plan(executor, spin, ros_context):
+    """Unseen in frame k-1, the robot had no target planned for it then: frame k waits only for the
+    opponents' frame."""
+    nan = Pose2D(math.nan, math.nan, math.nan)
+    node, world = start(executor, spin, ros_context, sync_wait=5.0)
+    world.target.publish(convert.path_from_poses(0, [(0.5, 0.0, 0.0)]))
+    assert spin(lambda: node.target_msg is not None)
+    ns1 = world.frame(1)
+    assert spin(lambda: len(world.cmds) == 1)
+    world.target.publish(convert.path_from_poses(ns1, [(0.5, 0.0, 0.0)]))  # the team's plan for frame 1
+    ns2 = world.frame(2, me=nan)                 # unseen: holds its command, and the team plans nothing for it
+    assert spin(lambda: len(world.cmds) == 2 and convert.ns_from_stamp(world.cmds[-1].header.stamp) == ns2)
+    ns3 = world.frame(3)                         # no target for frame 2 will come: not waited for
+    assert spin(lambda: len(world.cmds) == 3 and convert.ns_from_stamp(world.cmds[-1].header.stamp) == ns3)
+    assert node.gate.timeouts == 0 and node.target_ns == ns1 < ns2

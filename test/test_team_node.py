@@ -22,19 +22,30 @@ class Field(Node):
         self.ours = self.create_publisher(PoseArray, "/vision/yellow", topics.STATE_QOS)
         self.theirs = self.create_publisher(PoseArray, "/vision/blue", topics.STATE_QOS)
         self.ball = self.create_publisher(Odometry, "/ball/state", topics.STATE_QOS)
+        self.pred = self.create_publisher(Path, "/ball/prediction", topics.STATE_QOS)
         self.decisions, self.targets = [], {i: [] for i in range(5)}
         self.create_subscription(DiagnosticArray, "/team/decision", self.decisions.append, topics.STATE_QOS)
         for i in range(5):
             self.create_subscription(Path, f"/yellow/robot_{i}/target", self.targets[i].append, topics.STATE_QOS)
 
-    def frame(self, k):
+    def frame(self, k, ball=True, opponents=True):
         ns = k * NS // 30
-        self.ball.publish(convert.odometry_from_ball(ns, BallState(0.3, 0.1, 0.2, 0.0)))
-        self.theirs.publish(convert.pose_array(ns, [Pose2D(1.2, 0.0, 0.0), Pose2D(0.8, 0.3, 0.0)]))
+        if ball:
+            self.ball.publish(convert.odometry_from_ball(ns, BallState(0.3, 0.1, 0.2, 0.0)))
+        if opponents:
+            self.opponents(ns)
         self.ours.publish(convert.pose_array(ns, [Pose2D(-1.2, 0.0, 0.0), Pose2D(-0.4, 0.3, 0.0),
                                                  Pose2D(-0.4, -0.3, 0.0), Pose2D(0.0, 0.5, 0.0),
                                                  Pose2D(0.1, -0.5, 0.0)]))
         return ns
+
+    def opponents(self, ns):
+        self.theirs.publish(convert.pose_array(ns, [Pose2D(1.2, 0.0, 0.0), Pose2D(0.8, 0.3, 0.0)]))
+
+    def prediction(self, ns, n=10):
+        """The ball filter's answer to frame ns: n future points of the ball rolling at 0.2 m/s (0: none)."""
+        pts = [(0.3 + 0.2 * (j + 1) / 30, 0.1, 0.0) for j in range(n)]
+        self.pred.publish(convert.path_from_poses(ns, pts, [ns + (j + 1) * NS // 30 for j in range(n)]))
 
 
 def test_decision_lists_n_squared_candidates_and_every_robot_gets_a_target(executor, spin, ros_context):
@@ -62,6 +73,42 @@ def test_decision_lists_n_squared_candidates_and_every_robot_gets_a_target(execu
     assert stamps[0] == convert.ns_from_stamp(f.header.stamp) and stamps[-1] - stamps[0] == 60 * NS // 30
     assert len(f.poses) == 2                          # no /ball/prediction: the ball stays, f(t) is its two ends
     assert len(field.targets[0][-1].poses) == 1       # the goalie has a stationary target
+
+
+def _held(team, ns) -> bool:
+    return team.gate.held is not None and team.gate.held[0] == ns
+
+
+def test_sync_wait_plans_a_frame_only_with_the_opponents_and_the_ball_filters_answer(executor, spin, ros_context):
+    """Lockstep (sync_wait > 0): frame k is planned with the opponents' frame k and the ball filter's
+    answer to it (an empty prediction: no estimate; a trajectory: with its /ball/state), whichever
+    order they arrive in. sync_wait is far longer than the test: no release by the wall clock."""
+    team = TeamNode(context=ros_context, parameter_overrides=[Parameter("use_sim_time", value=True),
+                                                              Parameter("sync_wait", value=5.0)])
+    field = Field(ros_context)
+    executor.add_node(team)
+    executor.add_node(field)
+    assert spin(lambda: field.ours.get_subscription_count() >= 1 and field.pred.get_subscription_count() >= 1)
+    ns = field.frame(1, ball=False, opponents=False)
+    assert spin(lambda: _held(team, ns))
+    field.opponents(ns)
+    assert spin(lambda: team.opponents_ns == ns)
+    assert _held(team, ns) and not field.targets[1]               # no answer from the ball filter yet
+    field.prediction(ns, n=0)                                      # no estimate: formation, no decision
+    assert spin(lambda: field.targets[1] and convert.ns_from_stamp(field.targets[1][-1].header.stamp) == ns)
+    assert not field.decisions
+    ns = field.frame(2, ball=False)
+    field.prediction(ns)                                           # a trajectory, its state not here yet
+    assert spin(lambda: team.answered == (ns, False) and team.opponents_ns == ns and _held(team, ns))
+    assert not field.decisions
+    field.ball.publish(convert.odometry_from_ball(ns, BallState(0.3, 0.1, 0.2, 0.0)))
+    assert spin(lambda: field.decisions and convert.ns_from_stamp(field.decisions[-1].header.stamp) == ns)
+    mine = field.targets[int(convert.diagnostic_values(
+        [s for s in field.decisions[-1].status if s.name == "selection"][0])["active"])]
+    assert spin(lambda: convert.ns_from_stamp(mine[-1].header.stamp) == ns)
+    xs = [q.pose.position.x for q in mine[-1].poses]
+    assert abs(xs[-1] - (0.3 + 0.2 * 10 / 30)) < 1e-9             # f(t) ends where the predicted roll ends
+    assert team.gate.timeouts == 0
 
 
 def test_node_defaults_are_the_pure_team_defaults():
