@@ -193,6 +193,12 @@ trap 'echo; echo "launch.sh: stopping"; stop_all; finish' INT TERM
 # sim starts last, after the others had time to discover each other, so no
 # early frame is lost (and the recorder sees the match from its first frame).
 ST=(-p use_sim_time:=true)
+# Lockstep: every node acts on frame k only with all of frame k's inputs (the team waits for the ball
+# filter's answer, a controller for the team's targets of frame k-1, the radio for all five commands),
+# however long the machine takes, so that the same seed plays the same match; in real time they act on
+# what has arrived (config/*.yaml). The sum stays under the sim's lockstep_timeout (0.5 s).
+SYNC=() DEADLINE=()
+[ "$CLOCK" = lockstep ] && SYNC=(-p sync_wait:=0.25) DEADLINE=(-p frame_deadline:=0.3)
 if [ $RECORD = 1 ]; then
   start bag_recorder cmsoccer_control.bag_recorder_node --params-file config/bag_recorder.yaml "${ST[@]}" \
     -p folder:="$BAGS" -p seed:="$SEED"
@@ -201,11 +207,11 @@ start vision_tracker cmsoccer_control.vision_tracker_node --params-file config/v
 start ball_filter cmsoccer_control.ball_filter_node --params-file config/ball_filter.yaml "${ST[@]}"
 for i in 0 1 2 3 4; do
   start "motion_controller_$i" cmsoccer_control.motion_controller_node --params-file config/motion_controller.yaml \
-    "${ST[@]}" -r __ns:=/yellow/robot_$i -p robot_id:=$i
+    "${ST[@]}" "${SYNC[@]}" -r __ns:=/yellow/robot_$i -p robot_id:=$i
 done
-start team cmsoccer_control.team_node --params-file config/team.yaml "${ST[@]}" -p selector:="$SELECTOR" \
+start team cmsoccer_control.team_node --params-file config/team.yaml "${ST[@]}" "${SYNC[@]}" -p selector:="$SELECTOR" \
   ${TEAM_PARAMS[@]+"${TEAM_PARAMS[@]}"}
-start radio_bridge cmsoccer_control.radio_bridge_node --params-file config/radio_bridge.yaml "${ST[@]}"
+start radio_bridge cmsoccer_control.radio_bridge_node --params-file config/radio_bridge.yaml "${ST[@]}" "${DEADLINE[@]}"
 sleep 2 & wait $!  # `wait` returns at once on a signal (a foreground sleep would delay the trap)
 start sim cmsoccer_sim.sim_node --params-file config/sim.yaml \
   -p duration:="$DURATION" -p seed:="$SEED" -p clock:="$CLOCK" -p opponent:="$OPPONENT" -p start_delay:=1.0 \
