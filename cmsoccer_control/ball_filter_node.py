@@ -60,7 +60,7 @@ class BallFilterNode(Node):
         self.last_ns = -1
         self.status = None
         self.team = p.team
-        # per team, the robot centres of the newest two frames seen: [(stamp ns, (N, 2))], oldest first
+        # per team, the robot centres of the newest few frames seen: [(stamp ns, (N, 2))], oldest first
         self.robots = {team: [] for team in TEAMS}
         self.pub_state = self.create_publisher(topics.BALL_STATE.type, topics.BALL_STATE.name, topics.BALL_STATE.qos)
         self.pub_pred = self.create_publisher(topics.BALL_PREDICTION.type, topics.BALL_PREDICTION.name,
@@ -77,7 +77,7 @@ class BallFilterNode(Node):
 
     def _robots(self, team: str, msg) -> None:
         self.robots[team] = (self.robots[team] + [(convert.ns_from_stamp(msg.header.stamp),
-                                                   convert.positions(msg.poses))])[-2:]
+                                                   convert.positions(msg.poses))])[-8:]
 
     def robots_before(self, ns: int) -> np.ndarray:
         """Both teams' robot centres of the newest frame before `ns` (none seen: no rows)."""

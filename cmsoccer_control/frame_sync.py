@@ -8,44 +8,44 @@ these arrive is not fixed, so a node that acts on whatever has arrived acts
 on different inputs from run to run, and a seeded lockstep match of
 ./launch.sh did not repeat (the team's targets differed from frame 2 on).
 
-A FrameGate holds the newest tick until the node's predicate says that the
+A FrameGate holds each tick until the node's predicate says that the
 frame's inputs are all there, or until `wait` seconds of wall time have
 passed (counted in `timeouts`: a node or a message is missing, and the node
-acts on what it has, as it would without the gate). A newer tick releases
-an older held one first (`superseded`). With wait = 0 every tick is
+acts on what it has, as it would without the gate). Frames are released in
+the order they came, each once: a newer tick waits behind an older one (in
+lockstep the team can be a frame behind at the start, when the controllers
+do not yet wait for it; letting the newer tick push the older one out made
+that first frame's plan depend on timing). With wait = 0 every tick is
 released at once: the node acts on what has arrived (real time, where
 waiting costs latency).
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from collections import deque
+from dataclasses import dataclass, field
 from typing import Any, Callable
 
 
 @dataclass
 class FrameGate:
     wait: float                       # wall s a frame is held at most; 0 = never held
-    held: tuple[int, Any, float] | None = None   # (stamp ns, frame, wall time it arrived)
+    held: deque = field(default_factory=deque)   # (stamp ns, frame, wall time it arrived), oldest first
     timeouts: int = 0
-    superseded: int = 0
 
-    def hold(self, ns: int, frame: Any, wall: float) -> list[tuple[int, Any]]:
-        """A new tick. Returns the frames to act on at once: an older one still held (then poll)."""
+    def hold(self, ns: int, frame: Any, wall: float) -> None:
+        """A new tick: it waits behind the frames still held (then poll)."""
+        self.held.append((ns, frame, wall))
+
+    def poll(self, ready: Callable[[int], bool], wall: float) -> list[tuple[int, Any]]:
+        """The held frames that may be acted on now, oldest first: each in turn if ready(ns) or held
+        for `wait`; the first that may not stops the release."""
         out = []
-        if self.held is not None:
-            out.append(self.held[:2])
-            self.superseded += 1
-        self.held = (ns, frame, wall)
+        while self.held:
+            ns, frame, t0 = self.held[0]
+            if self.wait > 0 and not ready(ns):
+                if wall - t0 < self.wait:
+                    break
+                self.timeouts += 1
+            self.held.popleft()
+            out.append((ns, frame))
         return out
-
-    def poll(self, ready: Callable[[int], bool], wall: float) -> tuple[int, Any] | None:
-        """The held frame if it may be acted on now (ready(ns), or held for `wait`), else None."""
-        if self.held is None:
-            return None
-        ns, frame, t0 = self.held
-        if self.wait > 0 and not ready(ns):
-            if wall - t0 < self.wait:
-                return None
-            self.timeouts += 1
-        self.held = None
-        return ns, frame

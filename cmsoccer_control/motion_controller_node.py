@@ -9,13 +9,16 @@ control law is cmsoccer_control.motion.control_step.
 
 With `sync_wait` > 0 (./launch.sh --clock lockstep) a frame k is acted on
 only once the opponents' frame k and the team's target for frame k-1 are
-here (or after sync_wait of wall time, counted): between processes they can
-arrive before or after the tick, and acting on whichever came first made a
-seeded lockstep match differ from run to run. A robot unseen in frame k-1 got
-no target for it, so then only the opponents are waited for.
+here (or after sync_wait of wall time, counted), and with those: the
+opponents of frame k and the newest target planned before frame k. Between
+processes they can arrive before or after the tick, and acting on whichever
+came first made a seeded lockstep match differ from run to run. A robot
+unseen in frame k-1 got no target for it, so then only the opponents are
+waited for.
 """
 from __future__ import annotations
 
+import collections
 import time
 
 import numpy as np
@@ -90,9 +93,12 @@ class MotionControllerNode(Node):
         self.target_msg = None
         self.target = None         # convert.parse_target of the newest target, or its Rejected error
         self.target_rx_ns = None
+        # the newest few targets, (stamp ns, parsed or its error, clock ns when received), oldest first
+        self.targets = collections.deque(maxlen=8)
         self.last_seen_ns = None
         # (stamp ns, (N, 2) points, (N, 2) velocities) of the newest frame, per team
         self.opponents = (None, np.zeros((0, 2)), np.zeros((0, 2)))
+        self.opponent_frames = collections.deque(maxlen=8)  # the newest few of those, oldest first
         self.mates = (None, np.zeros((0, 2)), np.zeros((0, 2)))
         self.stop_reason = None
         self.last_output = None
@@ -124,7 +130,26 @@ class MotionControllerNode(Node):
             self.target = e
         self.target_rx_ns = self.get_clock().now().nanoseconds
         self.target_ns = convert.ns_from_stamp(msg.header.stamp)
+        self.targets.append((self.target_ns, self.target, self.target_rx_ns))
         self._release()
+
+    def _target_for(self, ns: int):
+        """(target, clock ns received) to act on in frame `ns`, or None: the newest; with sync_wait, the
+        newest planned for an earlier frame (a frame that waited may meet its own plan already here)."""
+        if not self.targets:
+            return None
+        if self.p.sync_wait > 0:
+            for stamp, target, rx in reversed(self.targets):
+                if stamp < ns:
+                    return target, rx
+        return self.targets[-1][1:]
+
+    def _opponents_for(self, ns: int):
+        """The opponents' (stamp, points, velocities) of frame `ns`, or of the newest frame before it."""
+        for o in reversed(self.opponent_frames):
+            if o[0] <= ns:
+                return o
+        return (None, np.zeros((0, 2)), np.zeros((0, 2)))
 
     @staticmethod
     def _track(prev, ns: int, pts: np.ndarray):
@@ -135,6 +160,7 @@ class MotionControllerNode(Node):
     def on_opponents(self, msg) -> None:
         self.opponents = self._track(self.opponents, convert.ns_from_stamp(msg.header.stamp),
                                      convert.positions(msg.poses))
+        self.opponent_frames.append(self.opponents)
         self._release()
 
     def _inputs_here(self, ns: int) -> bool:
@@ -147,14 +173,13 @@ class MotionControllerNode(Node):
 
     def _release(self) -> None:
         timeouts = self.gate.timeouts
-        out = self.gate.poll(self._inputs_here, time.monotonic())
-        if out is None:
-            return
-        if self.gate.timeouts > timeouts:
-            self.get_logger().warning(
-                f"frame {out[0] / NS:.3f} s: acting without the opponents' frame or the team's target after "
-                f"sync_wait {self.p.sync_wait:g} s ({self.gate.timeouts} so far)", throttle_duration_sec=5.0)
-        self._act(out[1])
+        for ns, msg in self.gate.poll(self._inputs_here, time.monotonic()):
+            if self.gate.timeouts > timeouts:
+                timeouts = self.gate.timeouts
+                self.get_logger().warning(
+                    f"frame {ns / NS:.3f} s: acting without the opponents' frame or the team's target after "
+                    f"sync_wait {self.p.sync_wait:g} s ({timeouts} so far)", throttle_duration_sec=5.0)
+            self._act(msg)
 
     def on_watchdog(self) -> None:
         """No /vision frame for vision_timeout: publish one stop (stamped with the clock)."""
@@ -166,8 +191,7 @@ class MotionControllerNode(Node):
     def on_frame(self, msg) -> None:
         """One camera frame: act on it now, or once its other inputs are here (sync_wait)."""
         self.frame_rx_ns = self.get_clock().now().nanoseconds
-        for _, old in self.gate.hold(convert.ns_from_stamp(msg.header.stamp), msg, time.monotonic()):
-            self._act(old)
+        self.gate.hold(convert.ns_from_stamp(msg.header.stamp), msg, time.monotonic())
         self._release()
 
     def _act(self, msg) -> None:
@@ -188,23 +212,24 @@ class MotionControllerNode(Node):
         else:  # briefly unseen: hold the last command (still one cmd_vel per frame)
             self._publish(ns, *(self.last_output or (0.0, 0.0)))
             return
-        if self.target is None:
+        chosen = self._target_for(ns)
+        if chosen is None:
             self._stop(ns, "no target yet")
             return
+        target, target_rx_ns = chosen
         now = self.get_clock().now().nanoseconds
-        if self.p.target_timeout > 0 and now - self.target_rx_ns > self.p.target_timeout * NS:
+        if self.p.target_timeout > 0 and now - target_rx_ns > self.p.target_timeout * NS:
             self._stop(ns, f"target older than {self.p.target_timeout:g} s")
             return
-        if isinstance(self.target, ValueError):  # a steady bad target stops every frame, logged once per kind
-            e = self.target
-            self.rejections(f"target_{getattr(e, 'kind', 'invalid')}", f"bad target: {e}; stopping")
+        if isinstance(target, ValueError):  # a steady bad target stops every frame, logged once per kind
+            self.rejections(f"target_{getattr(target, 'kind', 'invalid')}", f"bad target: {target}; stopping")
             self._stop(ns, "bad target")
             return
-        target = convert.resample_target(self.target, ns, self.params.dt, self.params.horizon)
+        target = convert.resample_target(target, ns, self.params.dt, self.params.horizon)
         pose = me.as_tuple()
         obstacles = np.vstack([obstacle_input(pose, pts, vel, self.params.v_max, self.p.obstacle_lead,
                                               self.p.velocity_obstacles)
-                               for _, pts, vel in (self.mates, self.opponents)])
+                               for _, pts, vel in (self.mates, self._opponents_for(ns))])
         try:
             out = control_step(pose, target, obstacles, self.params)
         except (ArithmeticError, ValueError) as e:
@@ -216,6 +241,11 @@ class MotionControllerNode(Node):
             self.stop_reason = None
         self.last_output = (out.v_l, out.v_r)
         self._publish(ns, out.v_l, out.v_r)
+
+    def destroy_node(self):
+        if self.p.sync_wait > 0:  # bench/match_repeat.py reads this line: a timeout may change the run
+            self.get_logger().info(f"sync_wait {self.p.sync_wait:g} s: timeouts {self.gate.timeouts}")
+        return super().destroy_node()
 
     def _publish(self, ns: int, v_l: float, v_r: float) -> None:
         # One message object, refilled: publish() serialises it at once, and building a new

@@ -9,12 +9,15 @@ flapping), and publishes every robot's target and /team/decision.
 With `sync_wait` > 0 (./launch.sh --clock lockstep) frame k is planned only
 once the opponents' frame k and the ball filter's answer to it are here
 (/ball/prediction stamped k, empty when the filter has no estimate, and then
-/ball/state k), or after sync_wait of wall time, counted. Planning on
-whatever had arrived made a seeded lockstep match differ from run to run:
-without a ball in the image the filter answers on the same tick as the team.
+/ball/state k), or after sync_wait of wall time, counted; frames are planned
+in order, each with the inputs of its own stamp (the newest at or before
+it). Planning on whatever had arrived made a seeded lockstep match differ
+from run to run: without a ball in the image the filter answers on the same
+tick as the team.
 """
 from __future__ import annotations
 
+import collections
 import time
 
 import numpy as np
@@ -102,7 +105,9 @@ class TeamNode(Node):
         self.prediction = None     # (ns, (N, 2) positions at t = (k+1) DT)
         self.opponents = np.zeros((0, 2))
         self.opponents_ns = None   # stamp of the newest opponents' frame
-        self.answered = None       # (stamp, empty?) of the newest /ball/prediction: the ball filter's answer
+        self.answers = collections.deque(maxlen=8)  # (stamp, empty?) of the newest /ball/predictions
+        # the newest few inputs by stamp, oldest first: (ns, ball tuple), (ns, prediction), (ns, opponents)
+        self.balls, self.predictions, self.opponent_frames = (collections.deque(maxlen=8) for _ in range(3))
         self.gate = FrameGate(p.sync_wait)
         self.first_ns = None
         self.decisions = 0
@@ -127,6 +132,7 @@ class TeamNode(Node):
             self.get_logger().error(f"/ball/state rejected: {e}", throttle_duration_sec=2.0)
             return
         self.ball = (convert.ns_from_stamp(msg.header.stamp), b.x, b.y, b.vx, b.vy)
+        self.balls.append((self.ball[0], self.ball))
         self._release()
 
     def on_prediction(self, msg) -> None:
@@ -134,50 +140,64 @@ class TeamNode(Node):
         pts = np.array([(p.pose.position.x, p.pose.position.y) for p in msg.poses], dtype=float).reshape(-1, 2)
         if len(pts) and np.all(np.isfinite(pts)):
             self.prediction = (ns, pts)
-        self.answered = (ns, len(pts) == 0)
+            self.predictions.append((ns, self.prediction))
+        self.answers.append((ns, len(pts) == 0))
         self._release()
 
     def on_opponents(self, msg) -> None:
         self.opponents = convert.positions(msg.poses)
         self.opponents_ns = convert.ns_from_stamp(msg.header.stamp)
+        self.opponent_frames.append((self.opponents_ns, self.opponents))
         self._release()
 
     def _inputs_here(self, ns: int) -> bool:
         """sync_wait: the opponents' frame `ns` and the ball filter's answer to it (its prediction,
         and for a non-empty one the state) have arrived."""
-        if self.opponents_ns is None or self.opponents_ns < ns or self.answered is None or self.answered[0] < ns:
+        if self.opponents_ns is None or self.opponents_ns < ns:
             return False
-        return self.answered[1] or (self.ball is not None and self.ball[0] >= ns)
+        for stamp, empty in self.answers:
+            if stamp == ns:
+                return empty or any(b == ns for b, _ in self.balls)
+        return any(stamp > ns for stamp, _ in self.answers)  # the filter skipped this frame (and logged why)
 
     def _release(self) -> None:
         timeouts = self.gate.timeouts
-        out = self.gate.poll(self._inputs_here, time.monotonic())
-        if out is None:
-            return
-        if self.gate.timeouts > timeouts:
-            self.get_logger().warning(
-                f"frame {out[0] / NS:.3f} s: planning without the opponents' frame or the ball filter's answer "
-                f"after sync_wait {self.p.sync_wait:g} s ({self.gate.timeouts} so far)", throttle_duration_sec=5.0)
-        self._plan(out[1])
+        for ns, msg in self.gate.poll(self._inputs_here, time.monotonic()):
+            if self.gate.timeouts > timeouts:
+                timeouts = self.gate.timeouts
+                self.get_logger().warning(
+                    f"frame {ns / NS:.3f} s: planning without the opponents' frame or the ball filter's answer "
+                    f"after sync_wait {self.p.sync_wait:g} s ({timeouts} so far)", throttle_duration_sec=5.0)
+            self._plan(msg)
+
+    @staticmethod
+    def _at(frames, ns: int, default):
+        """The value of the newest (stamp, value) at or before `ns` (frames oldest first), else default."""
+        for stamp, value in reversed(frames):
+            if stamp <= ns:
+                return value
+        return default
 
     # --- one frame ------------------------------------------------------------------------------
     def ball_path(self, ns: int) -> np.ndarray | None:
-        """The ball's future positions on t = k DT, k = 0..K, from the newest prediction."""
-        if self.ball is None or ns - self.ball[0] > self.p.ball_timeout * NS:
+        """The ball's future positions on t = k DT, k = 0..K, from the newest state and prediction at or
+        before frame `ns`."""
+        ball = self._at(self.balls, ns, None)
+        if ball is None or ns - ball[0] > self.p.ball_timeout * NS:
             return None
-        _, bx, by, _, _ = self.ball
+        _, bx, by, _, _ = ball
         K = round(self.p.horizon / DT)
-        if self.prediction is None or self.prediction[0] != self.ball[0]:
+        prediction = self._at(self.predictions, ns, None)
+        if prediction is None or prediction[0] != ball[0]:
             return np.tile([bx, by], (K + 1, 1))
-        pts = np.vstack([[bx, by], self.prediction[1]])
+        pts = np.vstack([[bx, by], prediction[1]])
         if len(pts) < K + 1:
             pts = np.vstack([pts, np.tile(pts[-1], (K + 1 - len(pts), 1))])
         return pts[: K + 1]
 
     def on_frame(self, msg) -> None:
         """One camera frame: plan it now, or once its other inputs are here (sync_wait)."""
-        for _, old in self.gate.hold(convert.ns_from_stamp(msg.header.stamp), msg, time.monotonic()):
-            self._plan(old)
+        self.gate.hold(convert.ns_from_stamp(msg.header.stamp), msg, time.monotonic())
         self._release()
 
     def _plan(self, msg) -> None:
@@ -188,7 +208,8 @@ class TeamNode(Node):
         if path is None:
             plan = team_plan.formation(poses, self.team, self.p.goalie_id)
         else:
-            plan = team_plan.plan_frame(poses, path, self.opponents, self.weights, self.prob, self.team_params,
+            opponents = self._at(self.opponent_frames, ns, np.zeros((0, 2)))
+            plan = team_plan.plan_frame(poses, path, opponents, self.weights, self.prob, self.team_params,
                                         self.selector)
         for i, target in plan.targets.items():
             if isinstance(target, np.ndarray):  # a trajectory f(k DT), stamped from this frame on
@@ -200,6 +221,11 @@ class TeamNode(Node):
                 self.publish_target(i, ns, target)
         if path is not None:
             self.publish_decision(msg.header, plan.candidates, plan.chosen, ns)
+
+    def destroy_node(self):
+        if self.p.sync_wait > 0:  # bench/match_repeat.py reads this line: a timeout may change the run
+            self.get_logger().info(f"sync_wait {self.p.sync_wait:g} s: timeouts {self.gate.timeouts}")
+        return super().destroy_node()
 
     def publish_target(self, robot_id: int, ns: int, target) -> None:
         self.pub_target[robot_id].publish(convert.path_from_poses(ns, [target]))

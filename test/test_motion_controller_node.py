@@ -161,7 +161,7 @@ def test_params_file_loads_for_a_namespaced_controller():
 
 
 def _held(node, ns) -> bool:
-    return node.gate.held is not None and node.gate.held[0] == ns
+    return any(h[0] == ns for h in node.gate.held)
 
 
 def test_sync_wait_holds_a_frame_for_the_opponents_and_the_teams_previous_target(executor, spin, ros_context):
@@ -205,3 +205,20 @@ def test_sync_wait_does_not_wait_for_a_target_the_team_could_not_plan(executor, 
     ns3 = world.frame(3)                         # no target for frame 2 will come: not waited for
     assert spin(lambda: len(world.cmds) == 3 and convert.ns_from_stamp(world.cmds[-1].header.stamp) == ns3)
     assert node.gate.timeouts == 0 and node.target_ns == ns1 < ns2
+
+
+def test_sync_wait_acts_on_the_plan_for_the_frame_before_even_if_its_own_is_here(executor, spin, ros_context):
+    """With sync_wait, frame k acts on the newest target planned before k: a target already planned for
+    frame k (possible when the frame waited) is left for frame k+1, so timing cannot choose."""
+    node, world = start(executor, spin, ros_context, sync_wait=5.0)
+    ns1 = world.frame(1)
+    assert spin(lambda: len(world.cmds) == 1)                      # no target yet: stop
+    world.target.publish(convert.path_from_poses(ns1, [(0.5, 0.0, 0.0)]))        # frame 1's plan: ahead
+    world.target.publish(convert.path_from_poses(2 * NS // 30, [(0.0, 0.5, 0.0)]))  # frame 2's: to the left
+    assert spin(lambda: len(node.targets) == 2)
+    world.frame(2)
+    assert spin(lambda: len(world.cmds) == 2)
+    assert world.cmds[-1].twist.linear.x > 0.5 and abs(world.cmds[-1].twist.angular.z) < 1e-6
+    world.frame(3)
+    assert spin(lambda: len(world.cmds) == 3)
+    assert world.cmds[-1].twist.angular.z > 0.0

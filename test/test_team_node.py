@@ -76,7 +76,7 @@ def test_decision_lists_n_squared_candidates_and_every_robot_gets_a_target(execu
 
 
 def _held(team, ns) -> bool:
-    return team.gate.held is not None and team.gate.held[0] == ns
+    return any(h[0] == ns for h in team.gate.held)
 
 
 def test_sync_wait_plans_a_frame_only_with_the_opponents_and_the_ball_filters_answer(executor, spin, ros_context):
@@ -99,7 +99,7 @@ def test_sync_wait_plans_a_frame_only_with_the_opponents_and_the_ball_filters_an
     assert not field.decisions
     ns = field.frame(2, ball=False)
     field.prediction(ns)                                           # a trajectory, its state not here yet
-    assert spin(lambda: team.answered == (ns, False) and team.opponents_ns == ns and _held(team, ns))
+    assert spin(lambda: (ns, False) in team.answers and team.opponents_ns == ns and _held(team, ns))
     assert not field.decisions
     field.ball.publish(convert.odometry_from_ball(ns, BallState(0.3, 0.1, 0.2, 0.0)))
     assert spin(lambda: field.decisions and convert.ns_from_stamp(field.decisions[-1].header.stamp) == ns)
@@ -108,6 +108,37 @@ def test_sync_wait_plans_a_frame_only_with_the_opponents_and_the_ball_filters_an
     assert spin(lambda: convert.ns_from_stamp(mine[-1].header.stamp) == ns)
     xs = [q.pose.position.x for q in mine[-1].poses]
     assert abs(xs[-1] - (0.3 + 0.2 * 10 / 30)) < 1e-9             # f(t) ends where the predicted roll ends
+    assert team.gate.timeouts == 0
+
+
+def test_sync_wait_plans_a_frame_that_waited_with_its_own_opponents(executor, spin, ros_context):
+    """Frame 1 waits for the ball filter while frame 2's tick and opponents arrive: frame 1 is still
+    planned first, with frame 1's opponents, not the newer ones (frame 3, with frame 1's opponents
+    again and no wait, values every candidate the same)."""
+    team = TeamNode(context=ros_context, parameter_overrides=[Parameter("use_sim_time", value=True),
+                                                              Parameter("sync_wait", value=5.0)])
+    field = Field(ros_context)
+    executor.add_node(team)
+    executor.add_node(field)
+    assert spin(lambda: field.ours.get_subscription_count() >= 1 and field.pred.get_subscription_count() >= 1)
+    blockers = [Pose2D(1.35, 0.0, 0.0), Pose2D(1.0, 0.05, 0.0)]       # in front of the goal we attack
+    ball = lambda ns: field.ball.publish(convert.odometry_from_ball(ns, BallState(0.3, 0.1, 0.2, 0.0)))
+    ns1 = field.frame(1, ball=False)
+    ns2 = field.frame(2, ball=False, opponents=False)
+    field.theirs.publish(convert.pose_array(ns2, blockers))
+    assert spin(lambda: _held(team, ns2) and team.opponents_ns == ns2)
+    assert not field.decisions
+    for ns in (ns1, ns2):
+        ball(ns)
+        field.prediction(ns)
+    ns3 = field.frame(3, ball=False)
+    ball(ns3)
+    field.prediction(ns3)
+    assert spin(lambda: len(field.decisions) == 3)
+    pr = [[convert.diagnostic_values(s)["pr_shoot"] for s in d.status if s.name.startswith("candidate")]
+          for d in field.decisions]
+    assert [convert.ns_from_stamp(d.header.stamp) for d in field.decisions] == [ns1, ns2, ns3]
+    assert pr[0] == pr[2] != pr[1]
     assert team.gate.timeouts == 0
 
 
