@@ -156,6 +156,12 @@ class RadioBridgeNode(Node):
         self.packets = (self.packets + [pkt])[-100:]
 
 
+    def destroy_node(self):
+        # bench/match_repeat.py reads this line (a deadline flush may change a lockstep run)
+        self.get_logger().info("stats: " + ", ".join(f"{k} {v}" for k, v in sorted(self.stats.items())))
+        return super().destroy_node()
+
+
 def main(args=None):
     return run(RadioBridgeNode, "radio_bridge", DESCRIPTION, PARAMS, args)
 
