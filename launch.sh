@@ -196,7 +196,8 @@ ST=(-p use_sim_time:=true)
 # Lockstep: every node acts on frame k only with all of frame k's inputs (the team waits for the ball
 # filter's answer, a controller for the team's targets of frame k-1, the radio for all five commands),
 # however long the machine takes, so that the same seed plays the same match; in real time they act on
-# what has arrived (config/*.yaml). The sum stays under the sim's lockstep_timeout (0.5 s).
+# what has arrived (config/*.yaml). The waits overlap (the radio's deadline starts with the frame, as
+# the controllers' waits do), so 0.3 s plus the vision's time stays under the sim's lockstep_timeout (0.5 s).
 SYNC=() DEADLINE=()
 [ "$CLOCK" = lockstep ] && SYNC=(-p sync_wait:=0.25) DEADLINE=(-p frame_deadline:=0.3)
 if [ $RECORD = 1 ]; then

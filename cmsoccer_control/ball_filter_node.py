@@ -9,7 +9,11 @@ answered: the team node waits for that answer in lockstep. The robots of both
 /vision/<team> topics tell the filter when a robot may have pushed the ball:
 those of the newest frame before the one being filtered (the ball is taken
 first, before its frame's robots arrive; and whichever of a frame's messages
-comes first, the filter uses the same robots, so lockstep runs repeat).
+comes first, the filter uses the same robots, so lockstep runs repeat). It
+does not wait for anything: frame k-1's robots left the tracker a frame
+before frame k's ball, and the ball leaves before its own frame's robots,
+which is the order the filter needs (a ball arriving after its own tick
+would be skipped as not newer, and logged).
 """
 from __future__ import annotations
 

@@ -36,16 +36,16 @@ class FrameGate:
         """A new tick: it waits behind the frames still held (then poll)."""
         self.held.append((ns, frame, wall))
 
-    def poll(self, ready: Callable[[int], bool], wall: float) -> list[tuple[int, Any]]:
-        """The held frames that may be acted on now, oldest first: each in turn if ready(ns) or held
-        for `wait`; the first that may not stops the release."""
+    def poll(self, ready: Callable[[int], bool], wall: float) -> list[tuple[int, Any, bool]]:
+        """The held frames that may be acted on now, oldest first, as (ns, frame, timed out): each in
+        turn if ready(ns) or held for `wait`; the first that may not stops the release."""
         out = []
         while self.held:
             ns, frame, t0 = self.held[0]
-            if self.wait > 0 and not ready(ns):
-                if wall - t0 < self.wait:
-                    break
-                self.timeouts += 1
+            late = self.wait > 0 and not ready(ns)
+            if late and wall - t0 < self.wait:
+                break
+            self.timeouts += late
             self.held.popleft()
-            out.append((ns, frame))
+            out.append((ns, frame, late))
         return out

@@ -10,7 +10,8 @@ control law is cmsoccer_control.motion.control_step.
 With `sync_wait` > 0 (./launch.sh --clock lockstep) a frame k is acted on
 only once the opponents' frame k and the team's target for frame k-1 are
 here (or after sync_wait of wall time, counted), and with those: the
-opponents of frame k and the newest target planned before frame k. Between
+opponents of frame k and the newest target planned before frame k (none
+yet: it stops, as without a target). Between
 processes they can arrive before or after the tick, and acting on whichever
 came first made a seeded lockstep match differ from run to run. A robot
 unseen in frame k-1 got no target for it, so then only the opponents are
@@ -114,8 +115,10 @@ class MotionControllerNode(Node):
         ours, theirs = topics.vision_team(p.team), topics.vision_team(other_team(p.team))
         self.create_subscription(theirs.type, theirs.name, self.on_opponents, theirs.qos)
         self.create_subscription(ours.type, ours.name, self.on_frame, ours.qos)
+        self._sync_timer = None
         if p.sync_wait > 0:
-            self.create_timer(0.005, self._release, clock=Clock(clock_type=ClockType.STEADY_TIME))
+            self._sync_timer = self.create_timer(0.005, self._release, clock=Clock(clock_type=ClockType.STEADY_TIME))
+            self._sync_timer.cancel()
         if p.vision_timeout > 0:  # frames stop coming (tracker dead): stop without waiting for one
             self.create_timer(min(0.05, p.vision_timeout / 2), self.on_watchdog)
         self.get_logger().info(f"robot {p.team} {p.robot_id}: w_d={weights.w_d:g} w_alpha={weights.w_alpha:g} "
@@ -135,21 +138,22 @@ class MotionControllerNode(Node):
 
     def _target_for(self, ns: int):
         """(target, clock ns received) to act on in frame `ns`, or None: the newest; with sync_wait, the
-        newest planned for an earlier frame (a frame that waited may meet its own plan already here)."""
-        if not self.targets:
-            return None
-        if self.p.sync_wait > 0:
-            for stamp, target, rx in reversed(self.targets):
-                if stamp < ns:
-                    return target, rx
-        return self.targets[-1][1:]
+        newest planned for an earlier frame, or none (a frame may meet its own plan already here, at
+        the first frame depending on timing alone)."""
+        if self.p.sync_wait <= 0:
+            return self.targets[-1][1:] if self.targets else None
+        for stamp, target, rx in reversed(self.targets):
+            if stamp < ns:
+                return target, rx
+        return None
 
     def _opponents_for(self, ns: int):
-        """The opponents' (stamp, points, velocities) of frame `ns`, or of the newest frame before it."""
+        """The opponents' (stamp, points, velocities) of frame `ns`, or of the newest frame before it
+        (all newer, after a backlog: the oldest kept)."""
         for o in reversed(self.opponent_frames):
             if o[0] <= ns:
                 return o
-        return (None, np.zeros((0, 2)), np.zeros((0, 2)))
+        return self.opponent_frames[0] if self.opponent_frames else self.opponents
 
     @staticmethod
     def _track(prev, ns: int, pts: np.ndarray):
@@ -172,14 +176,19 @@ class MotionControllerNode(Node):
         return prev is None or not prev[1] or (self.target_ns is not None and self.target_ns >= prev[0])
 
     def _release(self) -> None:
-        timeouts = self.gate.timeouts
-        for ns, msg in self.gate.poll(self._inputs_here, time.monotonic()):
-            if self.gate.timeouts > timeouts:
-                timeouts = self.gate.timeouts
+        """Act on the held frames whose inputs are here (or that waited sync_wait); the wall timer runs
+        only while a frame is held."""
+        for ns, msg, late in self.gate.poll(self._inputs_here, time.monotonic()):
+            if late:
                 self.get_logger().warning(
                     f"frame {ns / NS:.3f} s: acting without the opponents' frame or the team's target after "
-                    f"sync_wait {self.p.sync_wait:g} s ({timeouts} so far)", throttle_duration_sec=5.0)
+                    f"sync_wait {self.p.sync_wait:g} s ({self.gate.timeouts} so far)", throttle_duration_sec=5.0)
             self._act(msg)
+        if self._sync_timer is not None:
+            if not self.gate.held:
+                self._sync_timer.cancel()
+            elif self._sync_timer.is_canceled():
+                self._sync_timer.reset()
 
     def on_watchdog(self) -> None:
         """No /vision frame for vision_timeout: publish one stop (stamped with the clock)."""

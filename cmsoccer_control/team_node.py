@@ -108,6 +108,7 @@ class TeamNode(Node):
         self.answers = collections.deque(maxlen=8)  # (stamp, empty?) of the newest /ball/predictions
         # the newest few inputs by stamp, oldest first: (ns, ball tuple), (ns, prediction), (ns, opponents)
         self.balls, self.predictions, self.opponent_frames = (collections.deque(maxlen=8) for _ in range(3))
+        self.rejected_balls = collections.deque(maxlen=8)  # stamps of /ball/state messages rejected
         self.gate = FrameGate(p.sync_wait)
         self.first_ns = None
         self.decisions = 0
@@ -121,8 +122,10 @@ class TeamNode(Node):
         theirs, ours = topics.vision_team(self.opp), topics.vision_team(self.team)
         self.create_subscription(theirs.type, theirs.name, self.on_opponents, theirs.qos)
         self.create_subscription(ours.type, ours.name, self.on_frame, ours.qos)
+        self._sync_timer = None
         if p.sync_wait > 0:
-            self.create_timer(0.005, self._release, clock=Clock(clock_type=ClockType.STEADY_TIME))
+            self._sync_timer = self.create_timer(0.005, self._release, clock=Clock(clock_type=ClockType.STEADY_TIME))
+            self._sync_timer.cancel()
 
     # --- inputs ---------------------------------------------------------------------------------
     def on_ball(self, msg) -> None:
@@ -130,6 +133,8 @@ class TeamNode(Node):
             b = convert.ball_from_odometry(msg)
         except ValueError as e:
             self.get_logger().error(f"/ball/state rejected: {e}", throttle_duration_sec=2.0)
+            self.rejected_balls.append(convert.ns_from_stamp(msg.header.stamp))  # answered all the same
+            self._release()
             return
         self.ball = (convert.ns_from_stamp(msg.header.stamp), b.x, b.y, b.vx, b.vy)
         self.balls.append((self.ball[0], self.ball))
@@ -157,26 +162,32 @@ class TeamNode(Node):
             return False
         for stamp, empty in self.answers:
             if stamp == ns:
-                return empty or any(b == ns for b, _ in self.balls)
+                return empty or any(b == ns for b, _ in self.balls) or ns in self.rejected_balls
         return any(stamp > ns for stamp, _ in self.answers)  # the filter skipped this frame (and logged why)
 
     def _release(self) -> None:
-        timeouts = self.gate.timeouts
-        for ns, msg in self.gate.poll(self._inputs_here, time.monotonic()):
-            if self.gate.timeouts > timeouts:
-                timeouts = self.gate.timeouts
+        """Act on the held frames whose inputs are here (or that waited sync_wait); the wall timer runs
+        only while a frame is held."""
+        for ns, msg, late in self.gate.poll(self._inputs_here, time.monotonic()):
+            if late:
                 self.get_logger().warning(
-                    f"frame {ns / NS:.3f} s: planning without the opponents' frame or the ball filter's answer "
-                    f"after sync_wait {self.p.sync_wait:g} s ({timeouts} so far)", throttle_duration_sec=5.0)
+                    f"frame {ns / NS:.3f} s: planning without the opponents' frame or the ball filter's answer after "
+                    f"sync_wait {self.p.sync_wait:g} s ({self.gate.timeouts} so far)", throttle_duration_sec=5.0)
             self._plan(msg)
+        if self._sync_timer is not None:
+            if not self.gate.held:
+                self._sync_timer.cancel()
+            elif self._sync_timer.is_canceled():
+                self._sync_timer.reset()
 
     @staticmethod
     def _at(frames, ns: int, default):
-        """The value of the newest (stamp, value) at or before `ns` (frames oldest first), else default."""
+        """The value of the newest (stamp, value) at or before `ns` (frames oldest first); all newer,
+        after a backlog: the oldest kept; none: default."""
         for stamp, value in reversed(frames):
             if stamp <= ns:
                 return value
-        return default
+        return frames[0][1] if frames else default
 
     # --- one frame ------------------------------------------------------------------------------
     def ball_path(self, ns: int) -> np.ndarray | None:

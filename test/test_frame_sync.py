@@ -10,7 +10,7 @@ def test_a_frame_is_held_until_its_inputs_are_here():
     g.hold(10, "frame 10", wall=0.0)
     assert g.poll(lambda ns: ns in have, wall=0.1) == []
     have.add(10)
-    assert g.poll(lambda ns: ns in have, wall=0.2) == [(10, "frame 10")]
+    assert g.poll(lambda ns: ns in have, wall=0.2) == [(10, "frame 10", False)]
     assert g.poll(lambda ns: True, wall=0.3) == []              # released once
     assert g.timeouts == 0
 
@@ -19,7 +19,7 @@ def test_after_wait_the_frame_goes_on_without_its_inputs_and_is_counted():
     g = FrameGate(wait=0.25)
     g.hold(10, "f", wall=1.0)
     assert g.poll(lambda ns: False, wall=1.24) == []
-    assert g.poll(lambda ns: False, wall=1.25) == [(10, "f")]
+    assert g.poll(lambda ns: False, wall=1.25) == [(10, "f", True)]
     assert g.timeouts == 1
 
 
@@ -28,15 +28,15 @@ def test_frames_leave_in_order_a_newer_one_waits_behind_an_older_one():
     g.hold(10, "old", wall=0.0)
     g.hold(20, "new", wall=0.01)
     assert g.poll(lambda ns: ns == 20, wall=0.02) == []          # 20 is ready, but 10 is not yet
-    assert g.poll(lambda ns: True, wall=0.03) == [(10, "old"), (20, "new")]
+    assert g.poll(lambda ns: True, wall=0.03) == [(10, "old", False), (20, "new", False)]
     g.hold(30, "a", wall=1.0)
     g.hold(40, "b", wall=1.1)
-    assert g.poll(lambda ns: False, wall=1.26) == [(30, "a")]   # only the first has waited long enough
+    assert g.poll(lambda ns: False, wall=1.26) == [(30, "a", True)]   # only the first has waited long enough
     assert g.timeouts == 1
 
 
 def test_wait_zero_never_holds():
     g = FrameGate(wait=0.0)
     g.hold(10, "f", wall=0.0)
-    assert g.poll(lambda ns: False, wall=0.0) == [(10, "f")]
+    assert g.poll(lambda ns: False, wall=0.0) == [(10, "f", False)]
     assert g.timeouts == 0

@@ -222,3 +222,16 @@ def test_sync_wait_acts_on_the_plan_for_the_frame_before_even_if_its_own_is_here
     world.frame(3)
     assert spin(lambda: len(world.cmds) == 3)
     assert world.cmds[-1].twist.angular.z > 0.0
+
+
+def test_sync_wait_answers_a_frame_whose_inputs_never_come_and_counts_it(executor, spin, ros_context):
+    """No opponents' frame ever: each frame is still answered once sync_wait has passed, counted."""
+    node, world = start(executor, spin, ros_context, sync_wait=0.02)
+    world.target.publish(convert.path_from_poses(0, [(0.5, 0.0, 0.0)]))
+    assert spin(lambda: node.target_msg is not None)
+    poses = [Pose2D(-1.0 + 0.1 * i, 0.5, 0.0) for i in range(5)]
+    poses[2] = Pose2D(0.0, 0.0, 0.0)
+    for k in (1, 2):
+        world.ours.publish(convert.pose_array(k * NS // 30, poses))
+        assert spin(lambda: len(world.cmds) == k)
+    assert node.gate.timeouts == 2 and not node.gate.held and node._sync_timer.is_canceled()
