@@ -13,8 +13,10 @@ and the truth they are rendered from is compared). Prints per topic the
 messages compared, how many differ and the sim time of the first that does, both
 scores, and the counters that could have let timing in: lockstep timeouts and start
 waits (the sim), sync timeouts (team and controllers, `sync_wait`) and deadline
-flushes (the radio bridge, `frame_deadline`). Exit status 0 if every topic is
-identical, 1 if one differs, 3 if a run failed.
+flushes (the radio bridge, `frame_deadline`). Exit status 0 if every message the
+two runs share is identical (messages only one run has are counted and shown, not
+judged: the recorder may join a frame late, and the sim may publish one more frame as
+the graph stops), 1 if one differs, 3 if a run failed.
 """
 from __future__ import annotations
 
@@ -94,15 +96,21 @@ def compare(a: dict, b: dict) -> list[dict]:
 
 
 def counters(run_dir: Path) -> dict:
-    """The counters the nodes log when they stop (team, controllers, radio bridge) and the sim's."""
-    c = {"sync timeouts": 0, "deadline flushes": 0, "lockstep timeouts": None, "start waits": 0}
+    """The counters the nodes log when they stop (the team and five controllers: sync timeouts; the
+    radio bridge: deadline flushes), summed; a node that did not log its line (killed) shows as
+    "n + ? (k of 6 logged)"."""
+    sync, flushes, n_sync, n_radio = 0, 0, 0, 0
     for log in run_dir.glob("*.log"):
         text = log.read_text(errors="replace")
         for m in re.finditer(r"sync_wait \S+ s: timeouts (\d+)", text):
-            c["sync timeouts"] += int(m.group(1))
-        for m in re.finditer(r"stats: .*?deadline_flushes (\d+)", text):
-            c["deadline flushes"] += int(m.group(1))
-    return c
+            sync, n_sync = sync + int(m.group(1)), n_sync + 1
+        for m in re.finditer(r"stats: (.*)", text):
+            n_radio += 1
+            f = re.search(r"deadline_flushes (\d+)", m.group(1))
+            flushes += int(f.group(1)) if f else 0
+    return {"sync timeouts": sync if n_sync == 6 else f"{sync} + ? ({n_sync} of 6 logged)",
+            "deadline flushes": flushes if n_radio == 1 else f"{flushes} + ? (radio bridge did not log)",
+            "lockstep timeouts": None, "start waits": 0}
 
 
 def play(minutes: float, seed: int, selector: str, extra: list[str]) -> dict:
@@ -178,8 +186,10 @@ def report(rows: list[dict]) -> int:
                   (f"{r['first']:.3f}" if isinstance(r["first"], float) else r["first"]), r["only_a"], r["only_b"]]
                  for r in rows]))
     same = all(r["differ"] == 0 for r in rows)
+    alone = sum(r["only_a"] + r["only_b"] for r in rows)
     print(f"\n{'identical' if same else 'DIFFERENT'}: {sum(r['common'] for r in rows)} messages compared on "
-          f"{len(rows)} topics; {sum(r['differ'] for r in rows)} differ")
+          f"{len(rows)} topics; {sum(r['differ'] for r in rows)} differ; {alone} in one run only (the "
+          "recorder joining late, or a last frame published as the graph stopped: see the table)")
     return 0 if same else 1
 
 
