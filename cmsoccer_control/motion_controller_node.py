@@ -20,14 +20,11 @@ waited for.
 from __future__ import annotations
 
 import collections
-import time
 
 import numpy as np
 from geometry_msgs.msg import TwistStamped
-from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 
-from cmsoccer_control.frame_sync import FrameGate
 from cmsoccer_control.motion import (ControlParams, control_step, obstacle_input, obstacle_velocities,
                                      twist_from_wheels)
 from cmsoccer_control.weights import load_weights
@@ -37,6 +34,7 @@ from cmsoccer_msgs_py.logonce import OncePerKind
 from cmsoccer_msgs_py.params import Param, declare_all
 from cmsoccer_msgs_py.paths import config_file
 from cmsoccer_msgs_py.runner import run
+from cmsoccer_msgs_py.synced import SyncedFrames
 
 NS = convert.NS
 
@@ -107,7 +105,6 @@ class MotionControllerNode(Node):
         self.frame_rx_ns = None    # clock time the newest /vision frame arrived
         self.target_ns = None      # header stamp of the newest target (the team's frame)
         self.prev_frame = None     # (stamp ns, seen itself) of the frame acted on last
-        self.gate = FrameGate(p.sync_wait)
         self.pub = self.create_publisher(TwistStamped, "cmd_vel", topics.STATE_QOS)
         self._cmd = TwistStamped(header=convert.header(0, "base_link"))
         self.create_subscription(topics.robot_target(p.team, p.robot_id).type, "target", self.on_target,
@@ -115,10 +112,8 @@ class MotionControllerNode(Node):
         ours, theirs = topics.vision_team(p.team), topics.vision_team(other_team(p.team))
         self.create_subscription(theirs.type, theirs.name, self.on_opponents, theirs.qos)
         self.create_subscription(ours.type, ours.name, self.on_frame, ours.qos)
-        self._sync_timer = None
-        if p.sync_wait > 0:
-            self._sync_timer = self.create_timer(0.005, self._release, clock=Clock(clock_type=ClockType.STEADY_TIME))
-            self._sync_timer.cancel()
+        self.sync = SyncedFrames(self, p.sync_wait, self._inputs_here, self._act,
+                                 "the opponents' frame or the team's target")
         if p.vision_timeout > 0:  # frames stop coming (tracker dead): stop without waiting for one
             self.create_timer(min(0.05, p.vision_timeout / 2), self.on_watchdog)
         self.get_logger().info(f"robot {p.team} {p.robot_id}: w_d={weights.w_d:g} w_alpha={weights.w_alpha:g} "
@@ -134,7 +129,7 @@ class MotionControllerNode(Node):
         self.target_rx_ns = self.get_clock().now().nanoseconds
         self.target_ns = convert.ns_from_stamp(msg.header.stamp)
         self.targets.append((self.target_ns, self.target, self.target_rx_ns))
-        self._release()
+        self.sync.release()
 
     def _target_for(self, ns: int):
         """(target, clock ns received) to act on in frame `ns`, or None: the newest; with sync_wait, the
@@ -165,7 +160,7 @@ class MotionControllerNode(Node):
         self.opponents = self._track(self.opponents, convert.ns_from_stamp(msg.header.stamp),
                                      convert.positions(msg.poses))
         self.opponent_frames.append(self.opponents)
-        self._release()
+        self.sync.release()
 
     def _inputs_here(self, ns: int) -> bool:
         """sync_wait: the opponents' frame `ns` and (if this robot was seen in the frame before,
@@ -174,21 +169,6 @@ class MotionControllerNode(Node):
             return False
         prev = self.prev_frame
         return prev is None or not prev[1] or (self.target_ns is not None and self.target_ns >= prev[0])
-
-    def _release(self) -> None:
-        """Act on the held frames whose inputs are here (or that waited sync_wait); the wall timer runs
-        only while a frame is held."""
-        for ns, msg, late in self.gate.poll(self._inputs_here, time.monotonic()):
-            if late:
-                self.get_logger().warning(
-                    f"frame {ns / NS:.3f} s: acting without the opponents' frame or the team's target after "
-                    f"sync_wait {self.p.sync_wait:g} s ({self.gate.timeouts} so far)", throttle_duration_sec=5.0)
-            self._act(msg)
-        if self._sync_timer is not None:
-            if not self.gate.held:
-                self._sync_timer.cancel()
-            elif self._sync_timer.is_canceled():
-                self._sync_timer.reset()
 
     def on_watchdog(self) -> None:
         """No /vision frame for vision_timeout: publish one stop (stamped with the clock)."""
@@ -200,8 +180,7 @@ class MotionControllerNode(Node):
     def on_frame(self, msg) -> None:
         """One camera frame: act on it now, or once its other inputs are here (sync_wait)."""
         self.frame_rx_ns = self.get_clock().now().nanoseconds
-        self.gate.hold(convert.ns_from_stamp(msg.header.stamp), msg, time.monotonic())
-        self._release()
+        self.sync.tick(msg)
 
     def _act(self, msg) -> None:
         """Compute and publish this robot's command, stamped with the frame."""
@@ -252,8 +231,7 @@ class MotionControllerNode(Node):
         self._publish(ns, out.v_l, out.v_r)
 
     def destroy_node(self):
-        if self.p.sync_wait > 0:  # bench/match_repeat.py reads this line: a timeout may change the run
-            self.get_logger().info(f"sync_wait {self.p.sync_wait:g} s: timeouts {self.gate.timeouts}")
+        self.sync.log_counts()  # bench/match_repeat.py reads it: a timeout may change the run
         return super().destroy_node()
 
     def _publish(self, ns: int, v_l: float, v_r: float) -> None:

@@ -18,16 +18,13 @@ tick as the team.
 from __future__ import annotations
 
 import collections
-import time
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
 from nav_msgs.msg import Path
-from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 
 from cmsoccer_control import team_plan
-from cmsoccer_control.frame_sync import FrameGate
 from cmsoccer_control.team_play import HysteresisSelector, ProbabilityParams, action_values
 from cmsoccer_control.weights import load_weights
 from cmsoccer_msgs_py import convert, topics
@@ -35,6 +32,7 @@ from cmsoccer_msgs_py.field import ROBOTS_PER_TEAM, TEAMS, other_team
 from cmsoccer_msgs_py.params import Param, dataclass_params, declare_all
 from cmsoccer_msgs_py.paths import config_file
 from cmsoccer_msgs_py.runner import run
+from cmsoccer_msgs_py.synced import SyncedFrames
 
 NS = convert.NS
 DT = team_plan.DT
@@ -109,7 +107,6 @@ class TeamNode(Node):
         # the newest few inputs by stamp, oldest first: (ns, ball tuple), (ns, prediction), (ns, opponents)
         self.balls, self.predictions, self.opponent_frames = (collections.deque(maxlen=8) for _ in range(3))
         self.rejected_balls = collections.deque(maxlen=8)  # stamps of /ball/state messages rejected
-        self.gate = FrameGate(p.sync_wait)
         self.first_ns = None
         self.decisions = 0
         self.pub_target = {i: self.create_publisher(Path, topics.robot_target(self.team, i).name, topics.STATE_QOS)
@@ -122,10 +119,8 @@ class TeamNode(Node):
         theirs, ours = topics.vision_team(self.opp), topics.vision_team(self.team)
         self.create_subscription(theirs.type, theirs.name, self.on_opponents, theirs.qos)
         self.create_subscription(ours.type, ours.name, self.on_frame, ours.qos)
-        self._sync_timer = None
-        if p.sync_wait > 0:
-            self._sync_timer = self.create_timer(0.005, self._release, clock=Clock(clock_type=ClockType.STEADY_TIME))
-            self._sync_timer.cancel()
+        self.sync = SyncedFrames(self, p.sync_wait, self._inputs_here, self._plan,
+                                 "the opponents' frame or the ball filter's answer")
 
     # --- inputs ---------------------------------------------------------------------------------
     def on_ball(self, msg) -> None:
@@ -134,11 +129,11 @@ class TeamNode(Node):
         except ValueError as e:
             self.get_logger().error(f"/ball/state rejected: {e}", throttle_duration_sec=2.0)
             self.rejected_balls.append(convert.ns_from_stamp(msg.header.stamp))  # answered all the same
-            self._release()
+            self.sync.release()
             return
         self.ball = (convert.ns_from_stamp(msg.header.stamp), b.x, b.y, b.vx, b.vy)
         self.balls.append((self.ball[0], self.ball))
-        self._release()
+        self.sync.release()
 
     def on_prediction(self, msg) -> None:
         ns = convert.ns_from_stamp(msg.header.stamp)
@@ -147,13 +142,13 @@ class TeamNode(Node):
             self.prediction = (ns, pts)
             self.predictions.append((ns, self.prediction))
         self.answers.append((ns, len(pts) == 0))
-        self._release()
+        self.sync.release()
 
     def on_opponents(self, msg) -> None:
         self.opponents = convert.positions(msg.poses)
         self.opponents_ns = convert.ns_from_stamp(msg.header.stamp)
         self.opponent_frames.append((self.opponents_ns, self.opponents))
-        self._release()
+        self.sync.release()
 
     def _inputs_here(self, ns: int) -> bool:
         """sync_wait: the opponents' frame `ns` and the ball filter's answer to it (its prediction,
@@ -164,21 +159,6 @@ class TeamNode(Node):
             if stamp == ns:
                 return empty or any(b == ns for b, _ in self.balls) or ns in self.rejected_balls
         return any(stamp > ns for stamp, _ in self.answers)  # the filter skipped this frame (and logged why)
-
-    def _release(self) -> None:
-        """Act on the held frames whose inputs are here (or that waited sync_wait); the wall timer runs
-        only while a frame is held."""
-        for ns, msg, late in self.gate.poll(self._inputs_here, time.monotonic()):
-            if late:
-                self.get_logger().warning(
-                    f"frame {ns / NS:.3f} s: planning without the opponents' frame or the ball filter's answer after "
-                    f"sync_wait {self.p.sync_wait:g} s ({self.gate.timeouts} so far)", throttle_duration_sec=5.0)
-            self._plan(msg)
-        if self._sync_timer is not None:
-            if not self.gate.held:
-                self._sync_timer.cancel()
-            elif self._sync_timer.is_canceled():
-                self._sync_timer.reset()
 
     @staticmethod
     def _at(frames, ns: int, default):
@@ -208,8 +188,7 @@ class TeamNode(Node):
 
     def on_frame(self, msg) -> None:
         """One camera frame: plan it now, or once its other inputs are here (sync_wait)."""
-        self.gate.hold(convert.ns_from_stamp(msg.header.stamp), msg, time.monotonic())
-        self._release()
+        self.sync.tick(msg)
 
     def _plan(self, msg) -> None:
         ns = convert.ns_from_stamp(msg.header.stamp)
@@ -234,8 +213,7 @@ class TeamNode(Node):
             self.publish_decision(msg.header, plan.candidates, plan.chosen, ns)
 
     def destroy_node(self):
-        if self.p.sync_wait > 0:  # bench/match_repeat.py reads this line: a timeout may change the run
-            self.get_logger().info(f"sync_wait {self.p.sync_wait:g} s: timeouts {self.gate.timeouts}")
+        self.sync.log_counts()  # bench/match_repeat.py reads it: a timeout may change the run
         return super().destroy_node()
 
     def publish_target(self, robot_id: int, ns: int, target) -> None:

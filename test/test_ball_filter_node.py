@@ -34,6 +34,18 @@ class Feeder(Node):
         self.tick.publish(PoseArray(header=convert.header(ns)))
 
 
+def with_blue(executor, spin, ctx):
+    """The filter, a feeder and a /vision/blue publisher of the feeder's, connected."""
+    node, feed = BallFilterNode(context=ctx), Feeder(ctx)
+    t = topics.vision_team("blue")
+    blue = feed.create_publisher(PoseArray, t.name, t.qos)
+    executor.add_node(node)
+    executor.add_node(feed)
+    assert spin(lambda: feed.count_subscribers(topics.VISION_BALL.name) >= 1 and
+                feed.count_subscribers(t.name) >= 1)
+    return node, feed, blue
+
+
 def rolling(k, v0=1.0, a=0.4):
     t = k / 30
     return (-0.5 + v0 * t - 0.5 * a * t * t, 0.1)
@@ -89,13 +101,7 @@ def test_nan_measurement_is_skipped_and_node_lives(executor, spin, ros_context):
 def test_an_opponent_beside_the_ball_lets_its_push_through_at_once(executor, spin, ros_context):
     """The robots of /vision/blue reach the filter: a ball at rest beside a blue robot that jumps
     into a 1.2 m/s roll is followed from the first frame of the roll (no kick-reset lag)."""
-    node, feed = BallFilterNode(context=ros_context), Feeder(ros_context)
-    t = topics.vision_team("blue")
-    blue = feed.create_publisher(PoseArray, t.name, t.qos)
-    executor.add_node(node)
-    executor.add_node(feed)
-    assert spin(lambda: feed.count_subscribers(topics.VISION_BALL.name) >= 1 and
-                feed.count_subscribers(t.name) >= 1)
+    node, feed, blue = with_blue(executor, spin, ros_context)
     ball = [(0.0, 0.1)] * 20 + [(0.02 + 0.04 * k, 0.1) for k in range(6)]
     for k, xy in enumerate(ball):
         blue.publish(convert.pose_array(k * NS // 30, [Pose2D(-0.081, 0.1, 0.0)]))
@@ -111,13 +117,7 @@ def test_every_frame_is_answered_and_the_robots_are_the_frame_befores(executor, 
     """A frame without an estimate gets an empty /ball/prediction with its stamp (the team waits for the
     answer in lockstep). The filter uses the robots of the frame before the one it filters, also when
     that frame's own robots arrived first: the same result whichever order the messages come in."""
-    node, feed = BallFilterNode(context=ros_context), Feeder(ros_context)
-    t = topics.vision_team("blue")
-    blue = feed.create_publisher(PoseArray, t.name, t.qos)
-    executor.add_node(node)
-    executor.add_node(feed)
-    assert spin(lambda: feed.count_subscribers(topics.VISION_BALL.name) >= 1 and
-                feed.count_subscribers(t.name) >= 1)
+    node, feed, blue = with_blue(executor, spin, ros_context)
     feed.frame(0, None)                                   # no ball yet: no track, no state
     assert spin(lambda: feed.preds, timeout=10)
     assert feed.preds[-1].poses == [] and convert.ns_from_stamp(feed.preds[-1].header.stamp) == 0

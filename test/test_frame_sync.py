@@ -1,7 +1,7 @@
 """FrameGate: camera frames held until their other inputs are here, or for at most `wait` of wall time."""
 from __future__ import annotations
 
-from cmsoccer_control.frame_sync import FrameGate
+from cmsoccer_msgs_py.frame_sync import FrameGate
 
 
 def test_a_frame_is_held_until_its_inputs_are_here():

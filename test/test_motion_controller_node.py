@@ -161,7 +161,7 @@ def test_params_file_loads_for_a_namespaced_controller():
 
 
 def _held(node, ns) -> bool:
-    return any(h[0] == ns for h in node.gate.held)
+    return any(h[0] == ns for h in node.sync.gate.held)
 
 
 def test_sync_wait_holds_a_frame_for_the_opponents_and_the_teams_previous_target(executor, spin, ros_context):
@@ -187,7 +187,7 @@ def test_sync_wait_holds_a_frame_for_the_opponents_and_the_teams_previous_target
     assert spin(lambda: len(world.cmds) == 2)
     cmd = world.cmds[-1]
     assert convert.ns_from_stamp(cmd.header.stamp) == ns2 and cmd.twist.angular.z > 0.0  # acted on the new target
-    assert node.gate.timeouts == 0
+    assert node.sync.gate.timeouts == 0
 
 
 def test_sync_wait_does_not_wait_for_a_target_the_team_could_not_plan(executor, spin, ros_context):
@@ -204,7 +204,7 @@ def test_sync_wait_does_not_wait_for_a_target_the_team_could_not_plan(executor, 
     assert spin(lambda: len(world.cmds) == 2 and convert.ns_from_stamp(world.cmds[-1].header.stamp) == ns2)
     ns3 = world.frame(3)                         # no target for frame 2 will come: not waited for
     assert spin(lambda: len(world.cmds) == 3 and convert.ns_from_stamp(world.cmds[-1].header.stamp) == ns3)
-    assert node.gate.timeouts == 0 and node.target_ns == ns1 < ns2
+    assert node.sync.gate.timeouts == 0 and node.target_ns == ns1 < ns2
 
 
 def test_sync_wait_acts_on_the_plan_for_the_frame_before_even_if_its_own_is_here(executor, spin, ros_context):
@@ -234,4 +234,4 @@ def test_sync_wait_answers_a_frame_whose_inputs_never_come_and_counts_it(executo
     for k in (1, 2):
         world.ours.publish(convert.pose_array(k * NS // 30, poses))
         assert spin(lambda: len(world.cmds) == k)
-    assert node.gate.timeouts == 2 and not node.gate.held and node._sync_timer.is_canceled()
+    assert node.sync.gate.timeouts == 2 and not node.sync.gate.held and node.sync.timer.is_canceled()

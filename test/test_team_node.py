@@ -75,20 +75,26 @@ def test_decision_lists_n_squared_candidates_and_every_robot_gets_a_target(execu
     assert len(field.targets[0][-1].poses) == 1       # the goalie has a stationary target
 
 
+def synced_team(executor, spin, ctx):
+    """A team node with sync_wait far longer than any test (nothing is released by the wall clock)."""
+    team = TeamNode(context=ctx, parameter_overrides=[Parameter("use_sim_time", value=True),
+                                                      Parameter("sync_wait", value=5.0)])
+    field = Field(ctx)
+    executor.add_node(team)
+    executor.add_node(field)
+    assert spin(lambda: field.ours.get_subscription_count() >= 1 and field.pred.get_subscription_count() >= 1)
+    return team, field
+
+
 def _held(team, ns) -> bool:
-    return any(h[0] == ns for h in team.gate.held)
+    return any(h[0] == ns for h in team.sync.gate.held)
 
 
 def test_sync_wait_plans_a_frame_only_with_the_opponents_and_the_ball_filters_answer(executor, spin, ros_context):
     """Lockstep (sync_wait > 0): frame k is planned with the opponents' frame k and the ball filter's
     answer to it (an empty prediction: no estimate; a trajectory: with its /ball/state), whichever
     order they arrive in. sync_wait is far longer than the test: no release by the wall clock."""
-    team = TeamNode(context=ros_context, parameter_overrides=[Parameter("use_sim_time", value=True),
-                                                              Parameter("sync_wait", value=5.0)])
-    field = Field(ros_context)
-    executor.add_node(team)
-    executor.add_node(field)
-    assert spin(lambda: field.ours.get_subscription_count() >= 1 and field.pred.get_subscription_count() >= 1)
+    team, field = synced_team(executor, spin, ros_context)
     ns = field.frame(1, ball=False, opponents=False)
     assert spin(lambda: _held(team, ns))
     field.opponents(ns)
@@ -108,19 +114,14 @@ def test_sync_wait_plans_a_frame_only_with_the_opponents_and_the_ball_filters_an
     assert spin(lambda: convert.ns_from_stamp(mine[-1].header.stamp) == ns)
     xs = [q.pose.position.x for q in mine[-1].poses]
     assert abs(xs[-1] - (0.3 + 0.2 * 10 / 30)) < 1e-9             # f(t) ends where the predicted roll ends
-    assert team.gate.timeouts == 0
+    assert team.sync.gate.timeouts == 0
 
 
 def test_sync_wait_plans_a_frame_that_waited_with_its_own_opponents(executor, spin, ros_context):
     """Frame 1 waits for the ball filter while frame 2's tick and opponents arrive: frame 1 is still
     planned first, with frame 1's opponents, not the newer ones (frame 3, with frame 1's opponents
     again and no wait, values every candidate the same)."""
-    team = TeamNode(context=ros_context, parameter_overrides=[Parameter("use_sim_time", value=True),
-                                                              Parameter("sync_wait", value=5.0)])
-    field = Field(ros_context)
-    executor.add_node(team)
-    executor.add_node(field)
-    assert spin(lambda: field.ours.get_subscription_count() >= 1 and field.pred.get_subscription_count() >= 1)
+    team, field = synced_team(executor, spin, ros_context)
     blockers = [Pose2D(1.35, 0.0, 0.0), Pose2D(1.0, 0.05, 0.0)]       # in front of the goal we attack
     ball = lambda ns: field.ball.publish(convert.odometry_from_ball(ns, BallState(0.3, 0.1, 0.2, 0.0)))
     ns1 = field.frame(1, ball=False)
@@ -139,7 +140,7 @@ def test_sync_wait_plans_a_frame_that_waited_with_its_own_opponents(executor, sp
           for d in field.decisions]
     assert [convert.ns_from_stamp(d.header.stamp) for d in field.decisions] == [ns1, ns2, ns3]
     assert pr[0] == pr[2] != pr[1]
-    assert team.gate.timeouts == 0
+    assert team.sync.gate.timeouts == 0
 
 
 def test_node_defaults_are_the_pure_team_defaults():

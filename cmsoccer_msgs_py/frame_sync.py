@@ -1,5 +1,8 @@
 """Holding a camera frame until the other inputs derived from it have arrived (pure, no rclpy).
 
+Part of the topic contract: every message derived from a camera frame keeps
+that frame's stamp, and this is how a node puts a frame's messages together.
+
 The team node and the motion controllers act once per camera frame, on its
 tick (/vision/<team>), but also read what other processes make of the same
 frame: the opponents' poses (/vision/<opponent>), the ball filter's answer,
