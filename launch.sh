@@ -214,9 +214,16 @@ start team cmsoccer_control.team_node --params-file config/team.yaml "${ST[@]}" 
   ${TEAM_PARAMS[@]+"${TEAM_PARAMS[@]}"}
 start radio_bridge cmsoccer_control.radio_bridge_node --params-file config/radio_bridge.yaml "${ST[@]}" "${DEADLINE[@]}"
 sleep 2 & wait $!  # `wait` returns at once on a signal (a foreground sleep would delay the trap)
+# The graph's links, each with a publisher and this many subscribers (the recorder takes every topic):
+# the sim starts only once all are discovered, so that no node misses a first message (in one lockstep
+# run the team lost the ball filter's first answer and the match went another way).
+R=$RECORD
+LINKS="/vision/ball:$((1 + R)) /vision/blue:$((7 + R)) /vision/yellow:$((8 + R)) /ball/state:$((1 + R))"
+LINKS+=" /ball/prediction:$((1 + R))"
+for i in 0 1 2 3 4; do LINKS+=" /yellow/robot_$i/target:$((1 + R)) /yellow/robot_$i/cmd_vel:$((1 + R))"; done
 start sim cmsoccer_sim.sim_node --params-file config/sim.yaml \
   -p duration:="$DURATION" -p seed:="$SEED" -p clock:="$CLOCK" -p opponent:="$OPPONENT" -p start_delay:=1.0 \
-  ${PRESET:+-p preset:="$PRESET"}
+  -p start_links:="$LINKS" ${PRESET:+-p preset:="$PRESET"}
 
 # Wait for the sim to finish (duration reached) or for any node to die; with
 # --keep-going only the sim ending (or a signal) stops the graph.

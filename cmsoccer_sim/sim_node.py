@@ -123,7 +123,22 @@ PARAMS = [
     Param("publish_truth", True, "publish /sim/truth/* (evaluation only)"),
     Param("start_delay", 0.2, "wall s between the graph being matched (radio publisher, camera subscribers; at most 10 s "
           "of waiting) and the first frame", 0.0, 60.0),
+    Param("start_links", "", "more of the graph to wait for before the first frame: 'topic:n ...', each topic with a "
+          "publisher and at least n subscribers (./launch.sh lists the graph's links, so that in lockstep no node "
+          "misses a first message and the same seed plays the same match; '' = only radio and camera)"),
 ]
+
+def parse_links(text: str) -> list[tuple[str, int]]:
+    """start_links 'topic:n topic:n ...' (commas also separate) as [(topic, n)]; ValueError naming a
+    bad entry."""
+    out = []
+    for item in text.replace(",", " ").split():
+        topic, sep, n = item.rpartition(":")
+        if not sep or not topic.startswith("/") or not n.isdigit():
+            raise ValueError(f"start_links: {item!r} is not topic:subscribers (e.g. /ball/state:1)")
+        out.append((topic, int(n)))
+    return out
+
 
 DESCRIPTION = "pybullet field, 10 differential-drive robots, ball, 30 Hz overhead camera, radio receiver, referee"
 
@@ -136,6 +151,7 @@ class SimNode(Node):
         self._apply_preset()
         self.p = declare_all(self, PARAMS)
         p = self.p
+        self.start_links = parse_links(p.start_links)
         self.rng = np.random.default_rng(p.seed)  # radio drops
         self.camera_rng = np.random.default_rng([p.seed, 1])  # camera faults: a stream of their own
         self.camera_faults = faults.CameraFaults(noise_xy=p.camera_noise_xy, noise_phi=p.camera_noise_phi,
@@ -478,13 +494,19 @@ class SimNode(Node):
 
     def _graph_matched(self) -> bool:
         return (self.count_publishers(topics.RADIO_TX.name) > 0 and self.pub_image.get_subscription_count() > 0
-                and self.pub_info.get_subscription_count() > 0)
+                and self.pub_info.get_subscription_count() > 0
+                and all(self.count_publishers(t) > 0 and self.count_subscribers(t) >= n for t, n in self.start_links))
 
     def _lockstep_start(self) -> None:
-        # Wait (up to 10 s) until a radio publisher and the camera's subscribers
-        # are matched: frames sent before discovery would only time out.
+        # Wait (up to 10 s) until a radio publisher and the camera's subscribers (and start_links)
+        # are matched: frames sent before discovery would only time out. With start_links, one
+        # check more: this node seeing both ends of a link does not yet mean they have matched
+        # each other (at the start of one lockstep run the team missed the ball filter's first answer).
         self._start_checks = getattr(self, "_start_checks", 0) + 1
         matched = self._graph_matched()
+        if matched and self.start_links and not getattr(self, "_matched_once", False):
+            self._matched_once = True
+            return
         if not matched and self._start_checks * max(self.p.start_delay, 0.01) < 10.0:
             return
         if not matched:

@@ -11,7 +11,7 @@
     real_time_factor: 1.0
     # real time: warn when the median age of the camera frames the radio answers, over 3 s, exceeds this many s (the graph is short of CPU and queues) [0.001, 10.0]
     answer_warn: 0.033
-    # wall seconds lockstep waits for the packet answering a frame [0.01, 10.0]
+    # wall seconds lockstep waits for the packet answering a frame (may be set while running: it applies from the next frame's wait) [0.01, 10.0]
     lockstep_timeout: 0.5
     # sim seconds to run, then exit (0 = until stopped) [0.0, 1000000.0]
     duration: 0.0
@@ -67,3 +67,5 @@
     publish_truth: true
     # wall s between the graph being matched (radio publisher, camera subscribers; at most 10 s of waiting) and the first frame [0.0, 60.0]
     start_delay: 0.2
+    # more of the graph to wait for before the first frame: 'topic:n ...', each topic with a publisher and at least n subscribers (./launch.sh lists the graph's links, so that in lockstep no node misses a first message and the same seed plays the same match; '' = only radio and camera)
+    start_links: ""

@@ -293,3 +293,34 @@ def test_with_two_radios_a_silent_one_makes_start_waits_then_timeouts(executor, 
     sim, bridge = run_sim(executor, spin, ros_context, until=0.6, lockstep_timeout=0.2, opponent="radio")
     assert sim.stats["lockstep_start_waits"] == 15
     assert sim.stats["lockstep_timeouts"] >= 3       # frames 15-17 at least (until 0.6 s)
+
+
+def test_lockstep_waits_for_the_start_links_before_the_first_frame(executor, spin, ros_context):
+    """start_links: no frame until each listed topic has a publisher and enough subscribers (then one
+    check more, for the two ends to match each other)."""
+    from std_msgs.msg import Empty
+    sim = SimNode(context=ros_context, parameter_overrides=sim_params(start_delay=0.01,
+                                                                      start_links="/probe_link:2"))
+    bridge = Bridge(ros_context)
+    executor.add_node(sim)
+    executor.add_node(bridge)
+    assert spin(lambda: getattr(sim, "_start_checks", 0) >= 5)
+    assert not bridge.frames and sim.frame == 0                     # radio and camera matched, the link not
+    probe = Node("probe", context=ros_context)
+    executor.add_node(probe)
+    probe.create_publisher(Empty, "/probe_link", 10)
+    probe.create_subscription(Empty, "/probe_link", lambda m: None, 10)
+    assert spin(lambda: getattr(sim, "_start_checks", 0) >= 10)
+    assert not bridge.frames                                          # one subscriber of the two
+    probe.create_subscription(Empty, "/probe_link", lambda m: None, 10)
+    assert spin(lambda: bridge.sim_time() >= 0.2)
+
+
+def test_start_links_are_parsed_and_a_bad_entry_is_named():
+    from cmsoccer_sim.sim_node import parse_links
+    assert parse_links("/a:1 /b/c:12,/d:0") == [("/a", 1), ("/b/c", 12), ("/d", 0)]
+    assert parse_links("") == []
+    with pytest.raises(ValueError, match="'/a'"):
+        parse_links("/a")
+    with pytest.raises(ValueError, match="'b:1'"):
+        parse_links("b:1")
