@@ -197,9 +197,12 @@ ST=(-p use_sim_time:=true)
 # filter's answer, a controller for the team's targets of frame k-1, the radio for all five commands),
 # however long the machine takes, so that the same seed plays the same match; in real time they act on
 # what has arrived (config/*.yaml). The waits overlap (the radio's deadline starts with the frame, as
-# the controllers' waits do), so 0.3 s plus the vision's time stays under the sim's lockstep_timeout (0.5 s).
-SYNC=() DEADLINE=()
-[ "$CLOCK" = lockstep ] && SYNC=(-p sync_wait:=0.25) DEADLINE=(-p frame_deadline:=0.3)
+# the controllers' waits do), so the radio's deadline plus the vision's time stays under the sim's
+# lockstep_timeout. Long, because a wait that runs out lets timing in again: at 0.25 s, in a 10-minute
+# match beside two busy processes, the team once timed out waiting for the ball filter's answer to the
+# first frame of play (cause not traced). A dead node then costs about 1 s a frame.
+SYNC=() DEADLINE=() LOCKSTEP=()
+[ "$CLOCK" = lockstep ] && SYNC=(-p sync_wait:=0.75) DEADLINE=(-p frame_deadline:=1.0) LOCKSTEP=(-p lockstep_timeout:=1.5)
 if [ $RECORD = 1 ]; then
   start bag_recorder cmsoccer_control.bag_recorder_node --params-file config/bag_recorder.yaml "${ST[@]}" \
     -p folder:="$BAGS" -p seed:="$SEED"
@@ -223,7 +226,7 @@ LINKS+=" /ball/prediction:$((1 + R))"
 for i in 0 1 2 3 4; do LINKS+=" /yellow/robot_$i/target:$((1 + R)) /yellow/robot_$i/cmd_vel:$((1 + R))"; done
 start sim cmsoccer_sim.sim_node --params-file config/sim.yaml \
   -p duration:="$DURATION" -p seed:="$SEED" -p clock:="$CLOCK" -p opponent:="$OPPONENT" -p start_delay:=1.0 \
-  -p start_links:="$LINKS" ${PRESET:+-p preset:="$PRESET"}
+  -p start_links:="$LINKS" "${LOCKSTEP[@]}" ${PRESET:+-p preset:="$PRESET"}
 
 # Wait for the sim to finish (duration reached) or for any node to die; with
 # --keep-going only the sim ending (or a signal) stops the graph.
