@@ -5,7 +5,8 @@
 
 Each selector plays one lockstep match of the whole graph (./launch.sh, separate
 processes, recorded), in the same run and with the same seed; the report
-module reads each bag. Prints goals for and against, goal difference per 10
+module reads each bag. Since 25 Dec a match repeats message for message on the
+same seed and code (bench/match_repeat.py checks it), so a run plays again. Prints goals for and against, goal difference per 10
 minutes, passes attempted and completed, shots, possession and lockstep
 timeouts (and start waits: frames of the opening kickoff missed before the
 radio's first packet, while the graph connects); writes docs/img/bench_match.png.
