@@ -17,6 +17,7 @@ would be skipped as not newer, and logged).
 """
 from __future__ import annotations
 
+import collections
 import math
 
 import numpy as np
@@ -65,7 +66,7 @@ class BallFilterNode(Node):
         self.status = None
         self.team = p.team
         # per team, the robot centres of the newest few frames seen: [(stamp ns, (N, 2))], oldest first
-        self.robots = {team: [] for team in TEAMS}
+        self.robots = {team: collections.deque(maxlen=8) for team in TEAMS}
         self.pub_state = self.create_publisher(topics.BALL_STATE.type, topics.BALL_STATE.name, topics.BALL_STATE.qos)
         self.pub_pred = self.create_publisher(topics.BALL_PREDICTION.type, topics.BALL_PREDICTION.name,
                                               topics.BALL_PREDICTION.qos)
@@ -80,8 +81,7 @@ class BallFilterNode(Node):
         self.create_subscription(theirs.type, theirs.name, lambda m: self._robots(other, m), theirs.qos)
 
     def _robots(self, team: str, msg) -> None:
-        self.robots[team] = (self.robots[team] + [(convert.ns_from_stamp(msg.header.stamp),
-                                                   convert.positions(msg.poses))])[-8:]
+        self.robots[team].append((convert.ns_from_stamp(msg.header.stamp), convert.positions(msg.poses)))
 
     def robots_before(self, ns: int) -> np.ndarray:
         """Both teams' robot centres of the newest frame before `ns` (none seen: no rows)."""

@@ -30,6 +30,7 @@ from cmsoccer_control.motion import (ControlParams, control_step, obstacle_input
 from cmsoccer_control.weights import load_weights
 from cmsoccer_msgs_py import convert, topics
 from cmsoccer_msgs_py.field import HALF_LENGTH, HALF_WIDTH, ROBOT_RADIUS, TEAMS, other_team
+from cmsoccer_msgs_py.frame_sync import at_or_before
 from cmsoccer_msgs_py.logonce import OncePerKind
 from cmsoccer_msgs_py.params import Param, declare_all
 from cmsoccer_msgs_py.paths import config_file
@@ -70,7 +71,7 @@ PARAMS = [
           "counts as this much more turn, rad (0 = the smaller turn, whichever side)", 0.0, 6.3),
     Param("horizon", 3.0, "horizon of the t* search, s", 0.1, 10.0),
     Param("sync_wait", 0.0, "wall s a camera frame waits for the opponents' frame and the team's target of "
-          "the frame before (0 = act at once on what has arrived; ./launch.sh --clock lockstep: 0.25, so that "
+          "the frame before (0 = act at once on what has arrived; ./launch.sh --clock lockstep: 0.75, so that "
           "a seeded match repeats)", 0.0, 5.0),
 ]
 DESCRIPTION = "CMUnited-98 motion control for one robot: target (x*, y*, theta*) or f(t) -> cmd_vel"
@@ -90,20 +91,18 @@ class MotionControllerNode(Node):
                                     ahead_penalty=p.ahead_penalty,
                                     field=(HALF_LENGTH, HALF_WIDTH) if p.wall_room else None)
         self.target_msg = None
-        self.target = None         # convert.parse_target of the newest target, or its Rejected error
-        self.target_rx_ns = None
-        # the newest few targets, (stamp ns, parsed or its error, clock ns when received), oldest first
+        # the newest few targets, (stamp ns, convert.parse_target of it or its Rejected error, clock ns
+        # when received), oldest first
         self.targets = collections.deque(maxlen=8)
         self.last_seen_ns = None
-        # (stamp ns, (N, 2) points, (N, 2) velocities) of the newest frame, per team
-        self.opponents = (None, np.zeros((0, 2)), np.zeros((0, 2)))
-        self.opponent_frames = collections.deque(maxlen=8)  # the newest few of those, oldest first
+        # a team's track: (stamp ns, (N, 2) points, (N, 2) velocities); the mates' newest, and the newest
+        # few of the opponents' as (stamp ns, track), oldest first
         self.mates = (None, np.zeros((0, 2)), np.zeros((0, 2)))
+        self.opponent_frames = collections.deque(maxlen=8)
         self.stop_reason = None
         self.last_output = None
         self.rejections = OncePerKind(self.get_logger())
         self.frame_rx_ns = None    # clock time the newest /vision frame arrived
-        self.target_ns = None      # header stamp of the newest target (the team's frame)
         self.prev_frame = None     # (stamp ns, seen itself) of the frame acted on last
         self.pub = self.create_publisher(TwistStamped, "cmd_vel", topics.STATE_QOS)
         self._cmd = TwistStamped(header=convert.header(0, "base_link"))
@@ -123,13 +122,26 @@ class MotionControllerNode(Node):
         """Read the target once, here, off the camera-to-radio path; a bad one is kept as its error."""
         self.target_msg = msg
         try:
-            self.target = convert.parse_target(msg)
+            target = convert.parse_target(msg)
         except ValueError as e:
-            self.target = e
-        self.target_rx_ns = self.get_clock().now().nanoseconds
-        self.target_ns = convert.ns_from_stamp(msg.header.stamp)
-        self.targets.append((self.target_ns, self.target, self.target_rx_ns))
+            target = e
+        self.targets.append((convert.ns_from_stamp(msg.header.stamp), target, self.get_clock().now().nanoseconds))
         self.sync.release()
+
+    @property
+    def target_ns(self) -> int | None:
+        """Header stamp of the newest target (the team's frame), None before the first."""
+        return self.targets[-1][0] if self.targets else None
+
+    @property
+    def target_rx_ns(self) -> int | None:
+        """Clock time the newest target arrived, None before the first."""
+        return self.targets[-1][2] if self.targets else None
+
+    @property
+    def opponents(self):
+        """The opponents' newest track (before any frame: none, no points)."""
+        return self.opponent_frames[-1][1] if self.opponent_frames else (None, np.zeros((0, 2)), np.zeros((0, 2)))
 
     def _target_for(self, ns: int):
         """(target, clock ns received) to act on in frame `ns`, or None: the newest; with sync_wait, the
@@ -142,14 +154,6 @@ class MotionControllerNode(Node):
                 return target, rx
         return None
 
-    def _opponents_for(self, ns: int):
-        """The opponents' (stamp, points, velocities) of frame `ns`, or of the newest frame before it
-        (all newer, after a backlog: the oldest kept)."""
-        for o in reversed(self.opponent_frames):
-            if o[0] <= ns:
-                return o
-        return self.opponent_frames[0] if self.opponent_frames else self.opponents
-
     @staticmethod
     def _track(prev, ns: int, pts: np.ndarray):
         """The next (ns, points, velocities) of a team from its previous one."""
@@ -157,9 +161,8 @@ class MotionControllerNode(Node):
         return ns, pts, obstacle_velocities(prev[1], prev[2], pts, dt)
 
     def on_opponents(self, msg) -> None:
-        self.opponents = self._track(self.opponents, convert.ns_from_stamp(msg.header.stamp),
-                                     convert.positions(msg.poses))
-        self.opponent_frames.append(self.opponents)
+        track = self._track(self.opponents, convert.ns_from_stamp(msg.header.stamp), convert.positions(msg.poses))
+        self.opponent_frames.append((track[0], track))
         self.sync.release()
 
     def _inputs_here(self, ns: int) -> bool:
@@ -217,7 +220,7 @@ class MotionControllerNode(Node):
         pose = me.as_tuple()
         obstacles = np.vstack([obstacle_input(pose, pts, vel, self.params.v_max, self.p.obstacle_lead,
                                               self.p.velocity_obstacles)
-                               for _, pts, vel in (self.mates, self._opponents_for(ns))])
+                               for _, pts, vel in (self.mates, at_or_before(self.opponent_frames, ns, self.opponents))])
         try:
             out = control_step(pose, target, obstacles, self.params)
         except (ArithmeticError, ValueError) as e:

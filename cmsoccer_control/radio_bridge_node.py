@@ -155,7 +155,6 @@ class RadioBridgeNode(Node):
             self.sent[c.robot_id] = (c.v_left, c.v_right)
         self.packets = (self.packets + [pkt])[-100:]
 
-
     def destroy_node(self):
         # bench/match_repeat.py reads this line (a deadline flush may change a lockstep run)
         self.get_logger().info("stats: " + ", ".join(f"{k} {v}" for k, v in sorted(self.stats.items())))

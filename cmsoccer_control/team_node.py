@@ -29,6 +29,7 @@ from cmsoccer_control.team_play import HysteresisSelector, ProbabilityParams, ac
 from cmsoccer_control.weights import load_weights
 from cmsoccer_msgs_py import convert, topics
 from cmsoccer_msgs_py.field import ROBOTS_PER_TEAM, TEAMS, other_team
+from cmsoccer_msgs_py.frame_sync import at_or_before
 from cmsoccer_msgs_py.params import Param, dataclass_params, declare_all
 from cmsoccer_msgs_py.paths import config_file
 from cmsoccer_msgs_py.runner import run
@@ -79,7 +80,7 @@ PARAMS = [
     Param("target_tolerance", 0.001, "a trajectory target is sent as the fewest poses that linear interpolation "
           "reproduces within this, m and rad (0 = one pose per frame)", 0.0, 0.05),
     Param("sync_wait", 0.0, "wall s a camera frame waits for the opponents' frame and the ball filter's answer "
-          "to it (0 = plan at once on what has arrived; ./launch.sh --clock lockstep: 0.25, so that a seeded "
+          "to it (0 = plan at once on what has arrived; ./launch.sh --clock lockstep: 0.75, so that a seeded "
           "match repeats)", 0.0, 5.0),
 ] + dataclass_params(ProbabilityParams(), PROB_DOCS)
 DESCRIPTION = "decision-theoretic action selection (Value = Pr / T_hat) and role targets for five robots"
@@ -99,12 +100,9 @@ class TeamNode(Node):
             area_half_width=p.area_half_width, goalie_predict=p.goalie_predict,
             shoot_at_meeting=p.shoot_at_meeting, shoot_sections=p.shoot_sections,
             pressers_own_aim=p.pressers_own_aim)
-        self.ball = None           # (ns, x, y, vx, vy)
-        self.prediction = None     # (ns, (N, 2) positions at t = (k+1) DT)
-        self.opponents = np.zeros((0, 2))
-        self.opponents_ns = None   # stamp of the newest opponents' frame
         self.answers = collections.deque(maxlen=8)  # (stamp, empty?) of the newest /ball/predictions
-        # the newest few inputs by stamp, oldest first: (ns, ball tuple), (ns, prediction), (ns, opponents)
+        # the newest few inputs by stamp, oldest first: (ns, (ns, x, y, vx, vy)), (ns, (ns, (N, 2) positions
+        # at t = (k+1) DT)), (ns, (N, 2) opponents)
         self.balls, self.predictions, self.opponent_frames = (collections.deque(maxlen=8) for _ in range(3))
         self.rejected_balls = collections.deque(maxlen=8)  # stamps of /ball/state messages rejected
         self.first_ns = None
@@ -131,24 +129,26 @@ class TeamNode(Node):
             self.rejected_balls.append(convert.ns_from_stamp(msg.header.stamp))  # answered all the same
             self.sync.release()
             return
-        self.ball = (convert.ns_from_stamp(msg.header.stamp), b.x, b.y, b.vx, b.vy)
-        self.balls.append((self.ball[0], self.ball))
+        ns = convert.ns_from_stamp(msg.header.stamp)
+        self.balls.append((ns, (ns, b.x, b.y, b.vx, b.vy)))
         self.sync.release()
 
     def on_prediction(self, msg) -> None:
         ns = convert.ns_from_stamp(msg.header.stamp)
         pts = np.array([(p.pose.position.x, p.pose.position.y) for p in msg.poses], dtype=float).reshape(-1, 2)
         if len(pts) and np.all(np.isfinite(pts)):
-            self.prediction = (ns, pts)
-            self.predictions.append((ns, self.prediction))
+            self.predictions.append((ns, (ns, pts)))
         self.answers.append((ns, len(pts) == 0))
         self.sync.release()
 
     def on_opponents(self, msg) -> None:
-        self.opponents = convert.positions(msg.poses)
-        self.opponents_ns = convert.ns_from_stamp(msg.header.stamp)
-        self.opponent_frames.append((self.opponents_ns, self.opponents))
+        self.opponent_frames.append((convert.ns_from_stamp(msg.header.stamp), convert.positions(msg.poses)))
         self.sync.release()
+
+    @property
+    def opponents_ns(self) -> int | None:
+        """Stamp of the newest opponents' frame (None before the first)."""
+        return self.opponent_frames[-1][0] if self.opponent_frames else None
 
     def _inputs_here(self, ns: int) -> bool:
         """sync_wait: the opponents' frame `ns` and the ball filter's answer to it (its prediction,
@@ -160,25 +160,16 @@ class TeamNode(Node):
                 return empty or any(b == ns for b, _ in self.balls) or ns in self.rejected_balls
         return any(stamp > ns for stamp, _ in self.answers)  # the filter skipped this frame (and logged why)
 
-    @staticmethod
-    def _at(frames, ns: int, default):
-        """The value of the newest (stamp, value) at or before `ns` (frames oldest first); all newer,
-        after a backlog: the oldest kept; none: default."""
-        for stamp, value in reversed(frames):
-            if stamp <= ns:
-                return value
-        return frames[0][1] if frames else default
-
     # --- one frame ------------------------------------------------------------------------------
     def ball_path(self, ns: int) -> np.ndarray | None:
         """The ball's future positions on t = k DT, k = 0..K, from the newest state and prediction at or
         before frame `ns`."""
-        ball = self._at(self.balls, ns, None)
+        ball = at_or_before(self.balls, ns)
         if ball is None or ns - ball[0] > self.p.ball_timeout * NS:
             return None
         _, bx, by, _, _ = ball
         K = round(self.p.horizon / DT)
-        prediction = self._at(self.predictions, ns, None)
+        prediction = at_or_before(self.predictions, ns)
         if prediction is None or prediction[0] != ball[0]:
             return np.tile([bx, by], (K + 1, 1))
         pts = np.vstack([[bx, by], prediction[1]])
@@ -198,7 +189,7 @@ class TeamNode(Node):
         if path is None:
             plan = team_plan.formation(poses, self.team, self.p.goalie_id)
         else:
-            opponents = self._at(self.opponent_frames, ns, np.zeros((0, 2)))
+            opponents = at_or_before(self.opponent_frames, ns, np.zeros((0, 2)))
             plan = team_plan.plan_frame(poses, path, opponents, self.weights, self.prob, self.team_params,
                                         self.selector)
         for i, target in plan.targets.items():

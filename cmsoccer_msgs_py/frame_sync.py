@@ -52,3 +52,13 @@ class FrameGate:
             self.held.popleft()
             out.append((ns, frame, late))
         return out
+
+
+def at_or_before(frames, ns: int, default=None):
+    """The value of the newest (stamp, value) pair at or before `ns` (pairs oldest first): the input a
+    frame held back uses, not a newer one that arrived meanwhile. All newer (a node further behind
+    than it keeps inputs): the oldest kept; none at all: `default`."""
+    for stamp, value in reversed(frames):
+        if stamp <= ns:
+            return value
+    return frames[0][1] if frames else default

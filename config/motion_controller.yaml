@@ -47,5 +47,5 @@
     ahead_penalty: 0.0
     # horizon of the t* search, s [0.1, 10.0]
     horizon: 3.0
-    # wall s a camera frame waits for the opponents' frame and the team's target of the frame before (0 = act at once on what has arrived; ./launch.sh --clock lockstep: 0.25, so that a seeded match repeats) [0.0, 5.0]
+    # wall s a camera frame waits for the opponents' frame and the team's target of the frame before (0 = act at once on what has arrived; ./launch.sh --clock lockstep: 0.75, so that a seeded match repeats) [0.0, 5.0]
     sync_wait: 0.0

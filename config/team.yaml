@@ -37,7 +37,7 @@
     pressers_own_aim: true
     # a trajectory target is sent as the fewest poses that linear interpolation reproduces within this, m and rad (0 = one pose per frame) [0.0, 0.05]
     target_tolerance: 0.001
-    # wall s a camera frame waits for the opponents' frame and the ball filter's answer to it (0 = plan at once on what has arrived; ./launch.sh --clock lockstep: 0.25, so that a seeded match repeats) [0.0, 5.0]
+    # wall s a camera frame waits for the opponents' frame and the ball filter's answer to it (0 = plan at once on what has arrived; ./launch.sh --clock lockstep: 0.75, so that a seeded match repeats) [0.0, 5.0]
     sync_wait: 0.0
     # Pr_shoot with a wide-open goal close by [0.0, 1.0]
     shoot_max: 0.95

@@ -40,3 +40,13 @@ def test_wait_zero_never_holds():
     g.hold(10, "f", wall=0.0)
     assert g.poll(lambda ns: False, wall=0.0) == [(10, "f", False)]
     assert g.timeouts == 0
+
+
+def test_at_or_before_takes_the_frames_own_input_not_a_newer_one():
+    from cmsoccer_msgs_py.frame_sync import at_or_before
+    frames = [(10, "a"), (20, "b"), (30, "c")]
+    assert at_or_before(frames, 20) == "b"       # frame 20 held back while 30's input arrived
+    assert at_or_before(frames, 25) == "b"
+    assert at_or_before(frames, 99) == "c"
+    assert at_or_before(frames, 5) == "a"        # further behind than the kept inputs: the oldest
+    assert at_or_before([], 5, "none") == "none"
